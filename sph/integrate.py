@@ -18,7 +18,7 @@ from numba import prange
 
 from sph._jit import njit
 from sph.boundaries import WallMotion, clamp_boundary_density, place_boundary
-from sph.kernels import SUPPORT, kernel_id, norm
+from sph.kernels import SUPPORT, kernel_id, lattice_gradient_factor, norm
 from sph.neighbours import Grid, cell_of, counting_sort
 from sph.particles import (CORE_FIELDS, IMASS, IP, IRHO, IVX, IVZ, IX, IX0, IZ, IZ0, PHASE_BOUNDARY, PHASE_SOIL,
                            PHASE_WATER, Particles)
@@ -321,7 +321,9 @@ class Simulation:
         self.nchunk = 8 * self.threads
         self.tuner = ThreadTuner(self.threads)  # thread count actually used, adapted at run time
         self._kid = kernel_id(numerics.kernel)
-        self._fac = norm(numerics.kernel, self.h) / (self.h * self.h)
+        # ∇_i W_ij = x_ij fac g(q), scaled so that the gradient of a linear field is exact on the starting lattice
+        self._fac = (norm(numerics.kernel, self.h) / (self.h * self.h)
+                     * lattice_gradient_factor(numerics.kernel, numerics.h_factor))
         self._b = tait_b(water.rho0, water.c0, water.gamma)
         self._nu = water.viscosity / water.rho0
 
@@ -339,8 +341,7 @@ class Simulation:
                                self.nchunk) if has_soil else None
         # the soil-water coupling (sph.coupling_scheme): only when the scene has both phases
         self.coupling = CouplingScheme(pt, coupling, water, self._kid, self.h, norm(numerics.kernel, self.h),
-                                       norm(numerics.kernel, self.h) / (self.h * self.h),
-                                       numerics.gravity) if coupled else None
+                                       self._fac, numerics.gravity) if coupled else None
         self._c = max(water.c0 if self._has_water else 0.0, self.soil.sound_speed if has_soil else 0.0)
         n = pt.n
         self._ax, self._az, self._drho = np.zeros(n), np.zeros(n), np.zeros(n)

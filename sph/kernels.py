@@ -105,3 +105,15 @@ def kernel_w(r, h: float, kernel: str = "cubic") -> np.ndarray:
 def kernel_f(r, h: float, kernel: str = "cubic") -> np.ndarray:
     """Gradient factor F(r) = (1/r) dW/dr, so that ∇_i W_ij = (x_i - x_j) F(r_ij)."""
     return _on_array(_f_array, "kernel_f", r, h, kernel)
+
+
+def lattice_gradient_factor(kernel: str, h_over_dx: float) -> float:
+    """1/M of the square lattice, M = −Σ_j Δp² x_j² F(r_j): over the lattice the particles start on, the discrete
+    gradient of a linear field is M times the true one (M = 1.0105 for the cubic spline at h = 1.3 Δp: a 1 %
+    quadrature error that left hydrostatic pressure 1 % low). The engine scales ∇W by this constant (pairs stay
+    antisymmetric, so momentum is still conserved)."""
+    n = int(math.ceil(SUPPORT * h_over_dx)) + 1
+    i, k = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
+    x, r = i.ravel().astype(np.float64), np.hypot(i, k).ravel()
+    moment = -np.sum(x * x * kernel_f(r, float(h_over_dx), kernel))
+    return float(1.0 / moment)

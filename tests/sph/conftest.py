@@ -13,7 +13,7 @@ def water_box(length, height, water_width, water_depth, dx, rho0=1000.0, c0=20.0
     """Open tank [0, length] x [0, height], water [0, water_width] x [0, water_depth], hydrostatic.
 
     Walls under and beside the water start at the hydrostatic density of their depth (no initial
-    impact). Returns (particles, domain); water particles first, then the walls.
+    impact); masses ρ dx², so every particle's volume is its lattice cell. Returns (particles, domain); water particles first, then the walls.
     """
     i, k = lattice_rectangle((0.0, 0.0, water_width, water_depth), dx)
     xw, zw = (i + 0.5) * dx, (k + 0.5) * dx
@@ -22,7 +22,8 @@ def water_box(length, height, water_width, water_depth, dx, rho0=1000.0, c0=20.0
     rho_b = tait_density(rho0 * g * np.clip(water_depth - zb, 0.0, None) * (xb <= water_width), rho0, c0)
     x, z = np.concatenate([xw, xb]), np.concatenate([zw, zb])
     phase = np.concatenate([np.full(xw.size, PHASE_WATER), np.full(xb.size, PHASE_BOUNDARY)])
-    particles = Particles.from_arrays(x, z, phase, np.concatenate([rho_w, rho_b]), np.full(x.size, rho0 * dx * dx))
+    rho = np.concatenate([rho_w, rho_b])
+    particles = Particles.from_arrays(x, z, phase, rho, rho * dx * dx)  # each particle fills its dx² cell
     margin = (layers + 2) * dx
     return particles, (-margin, length + margin, -margin, height + margin)
 

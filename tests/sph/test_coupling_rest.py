@@ -27,8 +27,9 @@ def test_saturated_layer_at_rest_for_two_seconds():
     sim.advance_to(2.0)
     st = sim.state()
     hyd = 1000.0 * 9.81 * (HW - z0[soil])
-    # pore pressure at the soil particles within 3 % of hydrostatic (2.9 % at the top rows: no δ-SPH in the pores)
-    assert np.max(np.abs(st["p"][soil] - hyd) / hyd) < 0.03
+    # pore pressure at every soil particle within 2 % of hydrostatic (measured 1.9 % at the top corners by the
+    # walls, 0.6 % elsewhere; 3.1 % before ∇W was made exact on the lattice, sph.kernels.lattice_gradient_factor)
+    assert np.max(np.abs(st["p"][soil] - hyd) / hyd) < 0.02
     # effective stress within 3 % of γ' depth: row means below the surface row (whose kernel sticks out of
     # the skeleton), and every particle within 3 % of the base value γ' H (a static ±1.5 % checkerboard remains)
     gamma = CP.buoyant_density(1000.0) * 9.81

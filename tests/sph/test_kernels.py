@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sph.kernels import kernel_f, kernel_w, norm
+from sph.kernels import kernel_f, kernel_w, lattice_gradient_factor, norm
 
 KERNELS = ["cubic", "wendland"]
 
@@ -55,4 +55,6 @@ def test_lattice_gradient_moments(kernel, h_factor, tol):
     assert abs(gx.sum()) < 1e-10 / dx and abs(gz.sum()) < 1e-10 / dx
     moment = np.array([[(-rx * gx).sum(), (-rx * gz).sum()], [(-rz * gx).sum(), (-rz * gz).sum()]])
     assert moment == pytest.approx(np.eye(2), abs=tol)
+    # the engine's ∇W scaled by sph.kernels.lattice_gradient_factor is exact on the lattice
+    assert moment * lattice_gradient_factor(kernel, h_factor) == pytest.approx(np.eye(2), abs=1e-12)
     assert (kernel_w(np.hypot(rx, rz), h, kernel) * dx * dx).sum() == pytest.approx(1.0, abs=tol)

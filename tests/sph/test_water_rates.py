@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from sph.integrate import Numerics, Simulation, WaterParams
-from sph.kernels import kernel_f
+from sph.kernels import kernel_f, lattice_gradient_factor
 from sph.water import tait_density, tait_pressure
 
 
-def reference_rates(x, z, vx, vz, rho, p, m, phase, h, kernel, wp: WaterParams, g):
-    """All pairs, written from the equations (x_ij = x_i - x_j, ∇_i W = x_ij F(r))."""
+def reference_rates(x, z, vx, vz, rho, p, m, phase, h, kernel, wp: WaterParams, g, h_factor=1.3):
+    """All pairs, written from the equations (x_ij = x_i - x_j, ∇_i W = x_ij F(r) / M, M the lattice moment)."""
     n = x.size
     ax, az, drho = np.zeros(n), np.zeros(n), np.zeros(n)
     eta2 = 0.01 * h * h
@@ -26,7 +26,7 @@ def reference_rates(x, z, vx, vz, rho, p, m, phase, h, kernel, wp: WaterParams, 
         nb = (r2 < 4 * h * h) & (r2 > 0)
         if phase[i] == 0:
             nb &= phase != 0
-        f = kernel_f(np.sqrt(r2[nb]), h, kernel)
+        f = kernel_f(np.sqrt(r2[nb]), h, kernel) * lattice_gradient_factor(kernel, h_factor)
         rx, rz, r2 = rx[nb], rz[nb], r2[nb]
         dvx, dvz = vx[i] - vx[nb], vz[i] - vz[nb]
         vdotr = dvx * rx + dvz * rz
