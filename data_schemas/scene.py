@@ -100,7 +100,7 @@ class SoilBody(_Body):
     youngs_modulus_mpa: Positive
     poisson_ratio: Annotated[float, pydantic.Field(ge=0, lt=0.5)]
     k0: Positive | None = None
-    wall_friction_angle_deg: Annotated[float, pydantic.Field(ge=0, lt=90)] | None = None  # None: = friction angle
+    wall_friction_angle_deg: Annotated[float, pydantic.Field(ge=0, lt=90)] | None = None  # None: no-slip mirror; 0: smooth
     artificial_stress_eps: Annotated[float, pydantic.Field(ge=0, le=1)] | None = None
     artificial_stress_n: Positive | None = None
     artificial_viscosity_alpha: NonNegative | None = None

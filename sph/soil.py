@@ -26,8 +26,9 @@ class SoilParams:
     W(0)/W(Δp) of the kernel in use (2.55 for the cubic spline with h = 1.2Δp). The paper uses
     ε = 0.3; Bui et al. (2008) use 0.5. av_alpha / av_beta: Monaghan artificial viscosity (Eq. 24)
     with the soil's P-wave speed. wall_friction_angle_deg: Coulomb friction angle φ_w of the walls against this
-    soil (``sph.soil_pass.wall_friction``), opt-in: None (or 0) keeps the no-slip mirror alone, whose shear is the
-    adjacent soil's own; φ_w = φ makes a fully rough Coulomb wall.
+    soil (``sph.soil_pass.wall_friction``), opt-in: None keeps the no-slip mirror alone, whose shear is the
+    adjacent soil's own; 0 makes smooth (free-slip, frictionless) walls, as an oedometer's; φ_w = φ a fully
+    rough Coulomb wall.
     """
 
     density: float = 2000.0
@@ -89,6 +90,11 @@ class SoilParams:
     def wall_friction(self) -> float:
         """μ_w = tan φ_w of the walls' Coulomb law; 0 (the mirror alone) unless ``wall_friction_angle_deg`` is set."""
         return 0.0 if self.wall_friction_angle_deg is None else math.tan(math.radians(self.wall_friction_angle_deg))
+
+    @property
+    def smooth_walls(self) -> bool:
+        """φ_w = 0: the walls take no shear from this soil (free slip; ``sph.soil_pass.soil_rates``)."""
+        return self.wall_friction_angle_deg == 0
 
     @property
     def sin_psi(self) -> float:

@@ -22,7 +22,9 @@ fully rough wall), the wall's shear obeys Coulomb's law, applied to the wall par
 tangential part is raised to μ_w F_n against the slip, F_n the normal support the wall gives
 (gravity correction included), and capped at μ_w F_n + c/(ρ Δp) — the stick/slip limit of a
 frictional contact (Bardenhagen et al. 2000's contact law, regularised in the slip speed as
-Oden & Martins 1985). The mirror alone transmits only the particle's own σ_xz while 20–35 % of
+Oden & Martins 1985). With φ_w = 0 the walls are smooth (free slip): the mirror reflects only the
+normal part of the velocity, v_b = v_i − 2((v_i − v_wall)·n) n, and only the normal part of the wall
+force is kept, n the particle's wall normal −Σ_b V_b ∇_i W_ib (an oedometer's frictionless sides). The mirror alone transmits only the particle's own σ_xz while 20–35 % of
 the support of a thin sheet comes from the gravity correction: 0.66 μ g of braking on a sliding
 layer against μ g with the law (tests/sph/test_soil_wall.py).
 Water particles are ignored (their interaction with soil is ``sph.coupling``'s).
@@ -44,8 +46,8 @@ from sph.water import reduce_chunks
 
 # layout of the packed material/numerics vector handed to the kernels
 (P_G, P_K, P_ALPHA, P_KC, P_SINPSI, P_C, P_AV_A, P_AV_B, P_EPS, P_N, P_INV_WDP, P_GX, P_GZ, P_MUW,
- P_VSLIP, P_ADH) = range(16)
-N_PARAMS = 16
+ P_VSLIP, P_ADH, P_SMOOTH) = range(17)
+N_PARAMS = 17
 SLIP_SPEED = 1e-3  # regularisation speed of the wall's Coulomb friction, in units of the soil's P-wave speed
 
 
@@ -69,6 +71,7 @@ def pack_params(soil: SoilParams, kernel_id: int, h: float, dx: float, gravity) 
     prm[P_GX], prm[P_GZ] = float(gravity[0]), float(gravity[1])
     prm[P_MUW], prm[P_VSLIP] = soil.wall_friction, SLIP_SPEED * soil.sound_speed
     prm[P_ADH] = soil.cohesion_pa / dx
+    prm[P_SMOOTH] = 1.0 if soil.smooth_walls else 0.0
     return prm
 
 
@@ -97,6 +100,32 @@ def wall_friction(fx, fz, nx, nz, ux, uz, mu, v_slip, adh):
     cap = mu * max(fn, 0.0) + adh
     ft = min(max(ft, -cap), cap)
     return fn * nx + ft * tx, fn * nz + ft * tz
+
+
+@njit
+def wall_normal(f, phase, cell_start, c, ncx, ncz, kid, h, fac, xi, zi):
+    """Unit wall normal into the soil at (xi, zi): −Σ_b V_b ∇W over the wall particles near cell c; (0, 0) if none."""
+    inv_h = 1.0 / h
+    r2max = 4.0 * h * h
+    nx = 0.0
+    nz = 0.0
+    for dz in range(-1, 2):
+        s, e = row_range(c, dz, ncx, ncz, cell_start)
+        for j in range(s, e):
+            if phase[j] != PHASE_BOUNDARY:
+                continue
+            xij = xi - f[IX, j]
+            zij = zi - f[IZ, j]
+            r2 = xij * xij + zij * zij
+            if r2 >= r2max:
+                continue
+            fw = f[IMASS, j] / f[IRHO, j] * fac * g_of_q(kid, math.sqrt(r2) * inv_h)
+            nx -= xij * fw
+            nz -= zij * fw
+    nn = math.sqrt(nx * nx + nz * nz)
+    if nn == 0.0:
+        return 0.0, 0.0
+    return nx / nn, nz / nn
 
 
 @njit(parallel=True)
@@ -134,6 +163,7 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
     av_a = prm[P_AV_A]
     av_b = prm[P_AV_B]
     use_art = prm[P_EPS] > 0.0
+    smooth = prm[P_SMOOTH] > 0.0
     isxx, iszz, isxz, isyy = isig[0], isig[1], isig[2], isig[3]
     rxx, rzz, rxz = rart[0], rart[1], rart[2]
     part = np.zeros((nchunk, 3))
@@ -176,6 +206,10 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
             vxw = 0.0
             vzw = 0.0
             c = cell[i]
+            nxs = 0.0
+            nzs = 0.0
+            if smooth:  # the wall normal first: the free-slip mirror reflects the velocity about it
+                nxs, nzs = wall_normal(f, phase, cell_start, c, ncx, ncz, kid, h, fac, xi, zi)
             for dz in range(-1, 2):
                 s, e = row_range(c, dz, ncx, ncz, cell_start)
                 for j in range(s, e):
@@ -197,6 +231,10 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
                     if ph != PHASE_SOIL:  # mirrored velocity 2 v_wall - v_i: v_b - v_i = 2 (v_wall - v_i)
                         dvx *= 2.0
                         dvz *= 2.0
+                        if smooth:  # free slip: the normal part only
+                            dvn = dvx * nxs + dvz * nzs
+                            dvx = dvn * nxs
+                            dvz = dvn * nzs
                     if ph == PHASE_SOIL:
                         rhoj = f[IRHO, j]
                         mj = f[IMASS, j]
@@ -245,7 +283,11 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
                         wsum += wj
                         vxw += wj * f[IVX, j]
                         vzw += wj * f[IVZ, j]
-            if wsum > 0.0:
+            if smooth:
+                fwn = fxw * nxs + fzw * nzs
+                fxw = fwn * nxs
+                fzw = fwn * nzs
+            elif wsum > 0.0:
                 fxw, fzw = wall_friction(fxw, fzw, nxw, nzw, vxi - vxw / wsum, vzi - vzw / wsum, prm[P_MUW],
                                          prm[P_VSLIP], prm[P_ADH] * inv_rhoi)
             fx += fxw

@@ -59,6 +59,11 @@ def _reference(p, soil, kernel="cubic"):
         L = np.zeros((2, 2))
         f = np.zeros(2)
         fw, nw, vw, ws = np.zeros(2), np.zeros(2), np.zeros(2), 0.0  # wall force, normal, mean velocity
+        walls = [j for j in range(p.n) if p.phase[j] == PHASE_BOUNDARY and np.hypot(x[i] - x[j], z[i] - z[j]) < 2 * H]
+        n_s = -sum((m[j] / rho[j] * np.array([x[i] - x[j], z[i] - z[j]])
+                    * kernel_f(np.array([np.hypot(x[i] - x[j], z[i] - z[j])]), H, kernel)[0] for j in walls),
+                   np.zeros(2))
+        n_s = n_s / np.linalg.norm(n_s) if walls else n_s  # smooth walls: the free-slip mirror reflects about it
         for j in range(p.n):
             if j == i or p.phase[j] == PHASE_WATER:
                 continue
@@ -79,6 +84,8 @@ def _reference(p, soil, kernel="cubic"):
             dv = np.array([vx[j] - vx[i], vz[j] - vz[i]])
             if p.phase[j] == PHASE_BOUNDARY:
                 dv = 2.0 * dv  # the wall particle mirrors i's velocity about the wall's: 2 v_wall - v_i
+                if soil.smooth_walls:
+                    dv = (dv @ n_s) * n_s  # free slip: the normal part only
             L += vol * np.outer(dv, grad)
             fn = (kernel_w(np.array([r]), H, kernel)[0] / wdp) ** n_exp
             Ri = np.array([[R[0, i], R[2, i]], [R[2, i], R[1, i]]])
@@ -97,7 +104,9 @@ def _reference(p, soil, kernel="cubic"):
                 wk = kernel_w(np.array([r]), H, kernel)[0]
                 ws += wk
                 vw += wk * np.array([vx[j], vz[j]])
-        if ws > 0 and soil.wall_friction > 0:  # Coulomb wall (opt-in): mu_w F_n against the slip where more, capped
+        if soil.smooth_walls:
+            fw = (fw @ n_s) * n_s
+        elif ws > 0 and soil.wall_friction > 0:  # Coulomb wall (opt-in): mu_w F_n against the slip where more, capped
             n_hat = nw / np.linalg.norm(nw)
             t_hat = np.array([n_hat[1], -n_hat[0]])
             u_t = (np.array([vx[i], vz[i]]) - vw / ws) @ t_hat
@@ -114,7 +123,7 @@ def _reference(p, soil, kernel="cubic"):
                                 soil.shear_modulus, soil.bulk_modulus)  # trial rate: plasticity is the return
         for k, v in zip(("dsxx", "dszz", "dsxz", "dsyy"), d):
             out[k][i] = v
-    assert prm.shape == (16,)
+    assert prm.shape == (17,)
     return out
 
 
@@ -144,10 +153,12 @@ def _run_pass(p, soil, kernel="cubic"):
     return back
 
 
-@pytest.mark.parametrize("kernel", ["cubic", "wendland"])
-def test_pass_matches_reference(kernel):
+@pytest.mark.parametrize("kernel, wall_friction", [("cubic", 30.0), ("wendland", 30.0), ("cubic", 0.0),
+                                                   ("cubic", None)])
+def test_pass_matches_reference(kernel, wall_friction):
+    """Coulomb walls, smooth (free-slip) walls and the no-slip mirror."""
     soil = SoilParams(density=2000.0, friction_angle_deg=30.0, cohesion_pa=1e3, dilatancy_angle_deg=5.0,
-                      youngs_modulus_pa=5e6, art_stress_eps=0.5, wall_friction_angle_deg=30.0)
+                      youngs_modulus_pa=5e6, art_stress_eps=0.5, wall_friction_angle_deg=wall_friction)
     p = _cloud()
     got = _run_pass(p, soil, kernel)
     ref = _reference(p, soil, kernel)

@@ -1,5 +1,5 @@
 """The Coulomb wall of the soil pass (sph.soil_pass.wall_friction): a thin cohesionless layer sliding on the floor
-decelerates at tan(phi_w) g, the analytic rate of a block on a plane with Coulomb friction."""
+decelerates at tan(phi_w) g, the analytic rate of a block on a plane with Coulomb friction (none on a smooth floor)."""
 from __future__ import annotations
 
 import math
@@ -37,6 +37,11 @@ def test_sliding_layer_decelerates_at_mu_g():
     mu = math.tan(math.radians(19.8))  # phi_w = phi: a fully rough wall
     assert _deceleration(19.8) == pytest.approx(mu * G, rel=0.10)
     assert _deceleration(10.0) == pytest.approx(math.tan(math.radians(10.0)) * G, rel=0.10)
+
+
+def test_smooth_floor_does_not_brake():
+    """φ_w = 0: smooth (free-slip) walls take no shear, the layer slides on (no artificial viscosity either)."""
+    assert _deceleration(0.0) < 0.02 * G
 
 
 def test_mirror_alone_holds_less_than_coulomb():
