@@ -96,7 +96,7 @@ class SoilBody(_Body):
     density_kg_m3: Positive
     friction_angle_deg: Annotated[float, pydantic.Field(ge=0, lt=90)]
     cohesion_kpa: NonNegative = 0.0
-    dilatancy_angle_deg: Annotated[float, pydantic.Field(ge=0, lt=90)] = 0.0
+    dilatancy_angle_deg: Annotated[float, pydantic.Field(gt=-90, lt=90)] = 0.0  # < 0: contractive (loose)
     youngs_modulus_mpa: Positive
     poisson_ratio: Annotated[float, pydantic.Field(ge=0, lt=0.5)]
     k0: Positive | None = None

@@ -13,6 +13,7 @@ import numpy as np
 from sph.soil_model import (  # noqa: F401  (re-exported: the soil API in one place)
     artificial_stress_tensors,
     drucker_prager_constants,
+    min_dilatancy_angle_deg,
     project_to_yield,
     yield_function,
 )
@@ -49,8 +50,9 @@ class SoilParams:
             raise ValueError(f"soil density must be > 0, got {self.density}")
         if not 0 <= self.friction_angle_deg < 90:
             raise ValueError(f"friction angle must be in [0, 90) degrees, got {self.friction_angle_deg}")
-        if not 0 <= self.dilatancy_angle_deg <= self.friction_angle_deg or self.dilatancy_angle_deg >= 90:
-            raise ValueError(f"dilatancy angle must be in [0, friction angle], got {self.dilatancy_angle_deg}")
+        if self.dilatancy_angle_deg > self.friction_angle_deg:
+            raise ValueError(f"dilatancy angle {self.dilatancy_angle_deg} exceeds the friction angle "
+                             f"{self.friction_angle_deg}")
         if self.cohesion_pa < 0:
             raise ValueError(f"cohesion must be >= 0, got {self.cohesion_pa}")
         if self.friction_angle_deg == 0 and self.cohesion_pa == 0:
@@ -65,6 +67,11 @@ class SoilParams:
             raise ValueError(f"wall friction angle must be in [0, 90) degrees, got {self.wall_friction_angle_deg}")
         if not 0 <= self.art_stress_eps <= 1:
             raise ValueError(f"artificial stress epsilon must be in [0, 1], got {self.art_stress_eps}")
+        psi_min = min_dilatancy_angle_deg(self.friction_angle_deg, self.poisson_ratio)
+        if self.dilatancy_angle_deg < psi_min:
+            raise ValueError(f"dilatancy angle {self.dilatancy_angle_deg} is too contractive for friction angle "
+                             f"{self.friction_angle_deg} and Poisson ratio {self.poisson_ratio}: at least "
+                             f"{psi_min:.2f} degrees (sph.soil_model.min_dilatancy_angle_deg)")
 
     @property
     def shear_modulus(self) -> float:

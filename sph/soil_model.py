@@ -31,6 +31,20 @@ def drucker_prager_constants(friction_angle_deg: float, cohesion_pa: float) -> t
     return t / root, 3.0 * float(cohesion_pa) / root
 
 
+def min_dilatancy_angle_deg(friction_angle_deg: float, poisson_ratio: float) -> float:
+    """Most contractive ψ the return mapping takes: its plastic modulus 1 + 27 α_φ (K/G) sin ψ must stay ≥ 1/2.
+
+    ψ < 0 (loose, contractive sand) lowers the mean effective stress at every plastic step (Eqs. 18–20); at
+    1 + 27 α_φ (K/G) sin ψ → 0 one step's contraction would unload the whole yield surface (−6.1° for
+    φ = 30°, ν = 0.3), so half of that modulus is kept as a margin.
+    """
+    alpha, _ = drucker_prager_constants(friction_angle_deg, 0.0)
+    k_over_g = 2.0 * (1.0 + poisson_ratio) / (3.0 * (1.0 - 2.0 * poisson_ratio))
+    if alpha == 0.0:
+        return -90.0
+    return -math.degrees(math.asin(min(1.0, 0.5 / (27.0 * alpha * k_over_g))))
+
+
 @njit
 def invariants(sxx, szz, sxz, syy):
     """I₁ and √J₂ of a plane-strain stress (σ_yy out of plane, σ_xy = σ_yz = 0)."""
@@ -54,7 +68,9 @@ def return_to_yield(sxx, szz, sxz, syy, alpha, kc, dil):
 
     Tension cracking first (Bui et al. 2008: I₁ shifted to the apex), then the plastic corrector
     Δσ = −Δλ G (s/√J₂ + dil I) with dil = 9 K sin ψ / G and GΔλ = f/(1 + 3 α_φ dil) so that f = 0;
-    with ψ = 0 (dil = 0) this is Bui's deviatoric scaling r = (k_c − α_φ I₁)/√J₂.
+    with ψ = 0 (dil = 0) this is Bui's deviatoric scaling r = (k_c − α_φ I₁)/√J₂. ψ > 0 (dilatant) makes
+    the mean stress more compressive, ψ < 0 (contractive, ``min_dilatancy_angle_deg``) less: in
+    saturated soil that is what builds or relieves excess pore pressure under shear.
     """
     i1, sj2 = invariants(sxx, szz, sxz, syy)
     if alpha > 0.0 and kc - alpha * i1 < 0.0:

@@ -21,7 +21,10 @@ def soil_params(body) -> SoilParams:
                       ("av_alpha", "artificial_viscosity_alpha"), ("av_beta", "artificial_viscosity_beta")):
         if getattr(body, name) is not None:
             kw[key] = getattr(body, name)
-    return SoilParams(**kw)
+    try:
+        return SoilParams(**kw)
+    except ValueError as err:  # a bound the schema cannot know (it depends on several keys)
+        raise InputError(f"[[bodies]] soil: {err}") from None
 
 
 def soil_material(bodies) -> SoilParams | None:

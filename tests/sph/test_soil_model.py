@@ -129,7 +129,7 @@ def test_jaumann_pure_spin_is_an_exact_rotation():
     assert i1b == pytest.approx(i1a, rel=1e-10) and j2b == pytest.approx(j2a, rel=1e-8)
 
 
-@pytest.mark.parametrize("psi", [0.0, 10.0])
+@pytest.mark.parametrize("psi", [0.0, 10.0, -3.0])
 def test_plastic_flow_keeps_the_stress_on_the_surface(psi):
     # consistency (Eq. 20): on the surface under loading, df/dt = (df/dsigma) : dsigma/dt = 0
     p = SoilParams(friction_angle_deg=30.0, dilatancy_angle_deg=psi, cohesion_pa=2e3)
@@ -150,9 +150,11 @@ def test_plastic_flow_keeps_the_stress_on_the_surface(psi):
     # dilatancy: the plastic part changes the mean stress by -9 K sin(psi) lambda per component
     if psi > 0:
         assert (d[0] + d[1] + d[3]) < (elastic[0] + elastic[1] + elastic[3])
+    if psi < 0:  # contraction: the plastic part makes the mean stress less compressive
+        assert (d[0] + d[1] + d[3]) > (elastic[0] + elastic[1] + elastic[3])
 
 
-@pytest.mark.parametrize("psi", [0.0, 10.0])
+@pytest.mark.parametrize("psi", [0.0, 10.0, -3.0])
 def test_return_of_the_elastic_trial_is_eq_21_to_first_order(psi):
     # the engine's update, return_to_yield(sigma + dt * elastic rate), is backward Euler of Eq. 21: from a state on
     # the surface (no spin) it ends on the surface and equals sigma + dt * (Eq. 21 rate) - the cone is straight
@@ -169,7 +171,7 @@ def test_return_of_the_elastic_trial_is_eq_21_to_first_order(psi):
         new = np.array(return_to_yield(*(s + dt * el), a, k, dil))
         assert float(yield_function(*new, a, k)) == pytest.approx(0.0, abs=1e-9 * 40e3)
         np.testing.assert_allclose(new, s + dt * full, rtol=0, atol=1e-9 * np.abs(dt * full).max())
-    if psi > 0:  # dilatancy: the mean stress falls by 3 dil G dlambda (plastic dilation held elastically)
+    if psi != 0:  # dilatancy: the mean stress falls (ψ > 0) or rises (ψ < 0) by 3 dil G dlambda, held elastically
         trial = s + 1e-3 * el
         new = np.array(return_to_yield(*trial, a, k, dil))
         g_dlam = float(yield_function(*trial, a, k)) / (1 + 3 * a * dil)

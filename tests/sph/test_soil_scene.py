@@ -102,3 +102,11 @@ def test_wall_friction_angle_reaches_the_soil_params():
     assert soil_params(validate_scene(scene, "s.toml").bodies[0]).wall_friction_angle_deg == 12.0
     scene["bodies"] = [body]
     assert soil_params(validate_scene(scene, "s.toml").bodies[0]).wall_friction_angle_deg is None
+    # a contractive (loose) soil takes ψ < 0 down to the return mapping's bound; beyond it, a one-line InputError
+    from data_schemas.errors import InputError
+
+    scene["bodies"] = [dict(body, dilatancy_angle_deg=-2.0)]
+    assert soil_params(validate_scene(scene, "s.toml").bodies[0]).sin_psi < 0
+    scene["bodies"] = [dict(body, dilatancy_angle_deg=-20.0)]
+    with pytest.raises(InputError, match="too contractive"):
+        soil_params(validate_scene(scene, "s.toml").bodies[0])
