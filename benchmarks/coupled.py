@@ -5,7 +5,7 @@ Run: .venv/bin/python benchmarks/coupled.py [--quick]. Prints one table per stud
    Eq. 34 coefficient C = dt / min √(h/|a|) (|a| including the full explicit drag β|v_rel|/(n ρ_w)),
    and Λ dt, the drag's stiffness per step (an explicit drag needs Λ dt < 2; the paper used C = 0.01);
 2. particle-steps per second of the coupled step;
-3. Terzaghi consolidation (tests/sph/test_coupling_consolidation.py set-up): U error vs dx.
+3. Terzaghi consolidation (tests/sph/test_coupling_consolidation.py set-up): U and isochrone error vs dx.
 """
 from __future__ import annotations
 
@@ -54,22 +54,27 @@ def time_step_study(t_end: float):
     return pd.DataFrame(rows)
 
 
-def terzaghi_study(dxs, tv: float):
-    """|U − U_Terzaghi| (pore pressure and settlement) at one Tv for several dx."""
+def terzaghi_study(dxs, tvs=(0.05, 0.2, 0.5)):
+    """U − U_Terzaghi (pore pressure and settlement) and the isochrone's max |error| at several Tv, for several dx."""
     from test_coupling_consolidation import CV, H, TV0, consolidating_layer, degree_of_consolidation
 
     ref = pd.read_csv(ROOT / "tests" / "data" / "analytic_terzaghi_consolidation_U_vs_Tv.csv", comment="#")
-    u_ref = np.interp(tv, ref["Tv[-]"], ref["U_percent[%]"]) / 100.0
+    iso = pd.read_csv(ROOT / "tests" / "data" / "analytic_terzaghi_isochrones.csv", comment="#")
     rows = []
     for dx in dxs:
-        length = max(0.2, 20 * dx)
-        sim, phase = consolidating_layer(dx, length)
+        sim, phase = consolidating_layer(dx)
         st = sim.state()
         t0 = time.perf_counter()
-        sim.advance_to((tv - TV0) * H * H / CV)
-        u_p, u_s, _, _ = degree_of_consolidation(sim, phase, st["x"], st["z"], length)
-        rows.append(dict(dx_over_H=dx / H, Tv=tv, U_ref=u_ref, U_pore=u_p, U_settle=u_s, err_pore=u_p - u_ref,
-                         err_settle=u_s - u_ref, steps=sim.steps, wall_s=time.perf_counter() - t0))
+        for tv in tvs:
+            sim.advance_to((tv - TV0) * H * H / CV)
+            u_p, u_s, u, depth = degree_of_consolidation(sim, phase, st["x"], st["z"])
+            u_ref = np.interp(tv, ref["Tv[-]"], ref["U_percent[%]"]) / 100.0
+            levels = np.unique(np.round(depth, 6))
+            prof = np.array([u[np.round(depth, 6) == r].mean() for r in levels])
+            iso_err = np.max(np.abs(prof - np.interp(levels, iso["z_over_Hdr[-]"], iso[f"u_over_u0_Tv{tv:g}[-]"])))
+            rows.append(dict(dx_over_H=dx / H, Tv=tv, U_ref=u_ref, err_pore=u_p - u_ref, err_settle=u_s - u_ref,
+                             isochrone_err=iso_err, steps=sim.steps, wall_s=time.perf_counter() - t0,
+                             particle_steps_per_s=sim.steps * sim.particles.n / (time.perf_counter() - t0)))
     return pd.DataFrame(rows)
 
 
@@ -80,9 +85,9 @@ def main() -> None:
     pd.set_option("display.width", 160)
     print("== time step (saturated layer at rest, dx = 0.02 m, c0 = 20 m/s) ==")
     print(time_step_study(0.05 if args.quick else 0.3).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
-    print("\n== Terzaghi consolidation: U error vs dx ==")
+    print("\n== Terzaghi consolidation (smooth oedometer, from Tv0 = 0.03): error vs dx ==")
     dxs = (0.02, 0.01) if args.quick else (0.02, 0.01, 0.005)
-    print(terzaghi_study(dxs, 0.2).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    print(terzaghi_study(dxs).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
 
 
 if __name__ == "__main__":
