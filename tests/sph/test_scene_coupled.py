@@ -124,3 +124,11 @@ def test_pipeline_simulate_writes_porosity_and_pore_pressure(tmp_path, capsys):
     # effective stress still geostatic with γ' (2 % of γ' H_s at most with that engine)
     gamma = (1 - N0) * (1590.0 / 0.6 - RHO_W) * G
     assert np.max(np.abs(szz + gamma * (HS - z[0]))) < 0.05 * gamma * HS
+
+
+def test_shaken_loose_layer_example_builds_a_contractive_shaken_soil():
+    path = ROOT / "examples" / "shaken_loose_layer" / "scene.toml"
+    setup = build(validate_scene(read_toml(path), str(path)), path.parent, dx=0.02)
+    assert setup.soil.sin_psi < 0 and setup.soil.k0 == 0.5
+    assert setup.coupling.grain_density == pytest.approx(2650.0)
+    assert setup.motion.displacement(0.5) != 0.0
