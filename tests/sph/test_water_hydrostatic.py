@@ -35,6 +35,7 @@ def test_hydrostatic_pressure_profile_and_still_surface(make_water_box, integrat
     deep = zc < depth - 2.5 * dx  # below the top two layers (kernel truncated at the surface)
     rel = (p_mean[deep] - RHO0 * G * (depth - zc[deep])) / (RHO0 * G * depth)
     assert np.all(count[deep] > 0)
+    print(f"{integrator}: worst hydrostatic error {np.abs(rel).max():.4f} of rho g H")
     assert np.abs(rel).max() < 0.02, rel
     # The free surface neither sinks nor rises: top layer within 0.2 dx of where it started.
     top0 = np.sort(z_init)[-int(width / dx):].mean()
