@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "sph"))
 
 from sph.coupling import CouplingParams  # noqa: E402
-from sph.coupling_scene import saturated_layer  # noqa: E402
+from sph_builders import saturated_layer  # noqa: E402
 from sph.integrate import Numerics, Simulation, WaterParams  # noqa: E402
 from sph.particles import PHASE_SOIL, PHASE_WATER  # noqa: E402
 from sph.soil import SoilParams  # noqa: E402

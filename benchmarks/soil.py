@@ -21,18 +21,20 @@ one or two particles thick, launched faster at finer dx; it then stops at about 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
-
 from pathlib import Path
 
 import numba
 import numpy as np
 import pandas as pd
 
-from sph.integrate import Numerics, Simulation, WaterParams
-from sph.particles import PHASE_SOIL
-from sph.soil import SoilParams
-from sph.soil_scene import column_in_box
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sph"))  # the engine's test fixtures
+
+from sph.integrate import Numerics, Simulation, WaterParams  # noqa: E402
+from sph.particles import PHASE_SOIL  # noqa: E402
+from sph.soil import SoilParams  # noqa: E402
+from sph_builders import column_in_box  # noqa: E402
 
 BUI_RUNOUT = 1.2
 LAWS = Path(__file__).resolve().parents[1] / "tests" / "data" / "granular_collapse_runout_scaling_laws.csv"

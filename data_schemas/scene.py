@@ -19,8 +19,13 @@ Positive = Annotated[float, pydantic.Field(gt=0)]
 NonNegative = Annotated[float, pydantic.Field(ge=0)]
 Point = Annotated[list[float], pydantic.Field(min_length=2, max_length=2)]
 
+#: Per-particle snapshot variables by the physics that carries them: every particle, soil, saturated soil.
+#: The one list of particle field names: scenes, ``sim.nc`` and the engine's passes all read it.
+PARTICLE_VARIABLES = ("x", "z", "vx", "vz", "rho", "p")
+STRESS_VARIABLES = ("sxx", "szz", "sxz", "syy")  # effective stress, tension positive (contract §4)
+COUPLING_VARIABLES = ("porosity",)
 #: Names a scene may ask for in ``[output] variables`` (contract §4; soil names need soil bodies).
-OUTPUT_VARIABLES = ("x", "z", "vx", "vz", "rho", "p", "sxx", "szz", "sxz", "syy", "porosity")
+OUTPUT_VARIABLES = PARTICLE_VARIABLES + STRESS_VARIABLES + COUPLING_VARIABLES
 
 
 class Container(Strict):
@@ -86,6 +91,9 @@ class SoilBody(_Body):
     The optional numerics default to ``sph.soil.SoilParams`` (artificial stress ε, n = W(0)/W(Δp);
     artificial viscosity α = β). Every soil body of a scene must share one material.
 
+    ``model`` names the constitutive model (``sph.soil_models``: "drucker_prager", the default); a model's
+    own parameters beyond these keys go in ``[bodies.model_parameters]``.
+
     ``saturated = true``: the pores are full of water (``sph.coupling``, Bui & Fukagawa 2013), one water
     column with any water body above; ``density_kg_m3`` is then the DRY bulk density
     (1 − n) ρ_grain (what sand model tests prescribe), the grain density follows from ``porosity``,
@@ -93,6 +101,8 @@ class SoilBody(_Body):
     """
 
     kind: Literal["soil"]
+    model: str = "drucker_prager"  # the constitutive model (sph.soil_models); its extra keys in model_parameters
+    model_parameters: dict[str, float] = {}
     density_kg_m3: Positive
     friction_angle_deg: Annotated[float, pydantic.Field(ge=0, lt=90)]
     cohesion_kpa: NonNegative = 0.0

@@ -120,3 +120,13 @@ def kozeny_carman_array(n, n0: float, k0: float) -> np.ndarray:
     for idx, v in np.ndenumerate(n):
         out[idx] = kozeny_carman(float(v), float(n0), float(k0))
     return out
+
+
+def soil_gravity(gravity, coupling: CouplingParams, rho_w0: float) -> tuple[float, float]:
+    """Buoyant gravity of the skeleton g (1 − ρ_w0/ρ_grain): γ'/ρ̄_s per unit g, so the soil pass carries γ'.
+
+    −∇p/ρ_grain + g = −∇(p − ρ_w0 g·x)/ρ_grain + g (1 − ρ_w0/ρ_grain) exactly: the hydrostatic part of
+    the pore pressure is taken analytically, the coupled pass adds the excess gradient.
+    """
+    f = 1.0 - rho_w0 / coupling.grain_density
+    return float(gravity[0]) * f, float(gravity[1]) * f

@@ -8,7 +8,7 @@ particles), ``drag_totals`` and ``drag_relax`` (the implicit seepage drag) finis
 Volumes: a water particle stands for V = m/(n ρ_w) of mixture (n its interpolated porosity) and
 m/ρ_w of water; a soil particle for V = m/ρ̄_s of mixture and m/ρ_grain of grains; a wall
 particle for m/ρ of mixture. The soil's gravity is the buoyant g(1 − ρ_w0/ρ_grain) (see
-``sph.coupling_scheme``), so its pore-pressure term is the gradient of the excess p − ρ_w0 g·x.
+``sph.coupling.soil_gravity``), so its pore-pressure term is the gradient of the excess p − ρ_w0 g·x.
 δ-SPH acts between free-water particles only: in the pores it would diffuse the excess pore pressure
 (D ≈ δ h c0, faster than consolidation) — the too-slow/too-fast dissipation this engine must avoid.
 """
@@ -24,11 +24,11 @@ from sph.coupling import N_MIN, clamp_porosity, drag_coefficient, exp_factors, k
 from sph.kernels import g_of_q, w_of_q
 from sph.neighbours import row_range
 from sph.particles import IMASS, IP, IRHO, IVX, IVZ, IX, IZ, PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER
-from sph.water import ETA2
+from sph.water import ETA2, delta_pair, momentum_pair
 
 # packed constants of the coupled passes
-(C_RHO_G, C_N0, C_K0, C_RHO_W0, C_C0, C_MU, C_ALPHA, C_DELTA, C_GX, C_GZ) = range(10)
-N_CONST = 10
+(C_RHO_G, C_N0, C_K0, C_RHO_W0, C_C0, C_MU, C_ALPHA, C_BETA, C_DELTA, C_GX, C_GZ) = range(11)
+N_CONST = 11
 PORE_LIMIT = 0.99  # water particles with a smaller interpolated porosity are in the pores
 
 
@@ -198,7 +198,7 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
 
     Water i: dρ_w/dt from the mixture volume flux (``storage_rate``, Eq. 32 form) plus δ-SPH; a =
     −(1/ρ_w) Σ_j V_j (p_i + p_j) ∇W (water and walls: n∇p per n ρ_w, Eq. 8 weighted by porosity),
-    Morris viscosity, Monaghan's Π (Eq. 24), gravity, and the drag estimate. Wall i: dρ/dt from the
+    Morris viscosity, Monaghan's Π (Eq. 24) — the pair terms of ``sph.water.momentum_pair`` — gravity, and the drag estimate. Wall i: dρ/dt from the
     same flux. Soil i: −(1/ρ_grain) ∇(p − ρ_w0 g·x) (Eq. 22's (p_j − p_i) form over water and walls)
     and the drag estimate. Drag estimate a_d = Σ_j c_ij (v_j − v_i) φ(Λ_ij dt_prev)/m_i (into adx,
     adz too): the mean drag of the last step's implicit update, so positions move with the drag
@@ -213,6 +213,7 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
     c0 = cst[C_C0]
     mu = cst[C_MU]
     alpha = cst[C_ALPHA]
+    beta = cst[C_BETA]
     dhc = cst[C_DELTA] * h * c0
     gx = cst[C_GX]
     gz = cst[C_GZ]
@@ -232,6 +233,7 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
         mi = f[IMASS, i]
         t3 = rhoi * inv_rho0
         ci = c0 * t3 * t3 * t3
+        vmu = 2.0 * mu / rhoi
         flux = 0.0  # Σ vol (v_i − v_j)·∇W = −∇·(mixture volume flux)
         sdiff = 0.0
         fx = 0.0
@@ -285,17 +287,17 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
                 if ph_i == PHASE_BOUNDARY:
                     continue
                 vj = _volume(f, phase, iporo, j)
+                mj = f[IMASS, j]
                 inv = 1.0 / (r2 + eta2)
                 tj = rhoj * inv_rho0
                 cj = c0 * tj * tj * tj
-                muij = h * min(vr, 0.0) * inv
-                piij = -alpha * 0.5 * (ci + cj) * muij / (0.5 * (rhoi + rhoj))
-                pterm = vj * (pi + f[IP, j]) / rhoi + f[IMASS, j] * piij
-                lam = 2.0 * mu / rhoi * vj * r2 * fr * inv
-                fx += lam * dvx - pterm * xij * fr
-                fz += lam * dvz - pterm * zij * fr
+                # the water pair terms of sph.water on mixture volumes: n∇p per n ρ_w, V_j (p_i + p_j)/ρ_i per m_j
+                pax, paz = momentum_pair(vj * (pi + f[IP, j]) / (rhoi * mj), mj, vj, vr, dvx, dvz, xij, zij, r2, fr,
+                                         inv, h, rhoi, rhoj, ci, cj, vmu, alpha, beta)
+                fx += pax
+                fz += paz
                 if ph == PHASE_WATER and f[iporo, j] >= PORE_LIMIT:  # free-water pairs only (conservative)
-                    sdiff += 2.0 * (rhoi - rhoj - gcorr * (gx * xij + gz * zij)) * r2 * fr * inv * vj
+                    sdiff += delta_pair(rhoi, rhoj, gcorr, gx, gz, xij, zij, r2, fr, inv, vj)
         if ph_i == PHASE_BOUNDARY:
             drho[i] = storage_rate(rhoi, f[iporo, i], -flux)
             chk[i] = flux

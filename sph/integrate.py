@@ -2,9 +2,10 @@
 symplectic position-Verlet predictor–corrector of DualSPHysics; adaptive time step from the
 acoustic CFL, the force criterion (Eq. 34) and the viscous limit.
 
-A step composes only the passes its scene needs: for water + boundary particles that is the fused
-water pass (sph.water), one update pass, and one counting sort + reorder of the whole state (every
-step, so each neighbour row stays one contiguous index range).
+A step runs the passes its scene needs (``sph.compose``: walls, soil, water, coupling, in that order) and
+one fused advance that moves every particle, sorts by cell (counting sort, every step, so each
+neighbour row stays one contiguous index range), reorders the whole state and applies the Tait EOS to
+the phases the passes name. ``Simulation`` holds no branch on which materials a scene has.
 """
 from __future__ import annotations
 
@@ -17,16 +18,16 @@ import numpy as np
 from numba import prange
 
 from sph._jit import njit
-from sph.boundaries import WallMotion, clamp_boundary_density, place_boundary
+from data_schemas.scene import PARTICLE_VARIABLES
+from sph.boundaries import WallMotion, clamp_boundary_density
+from sph.compose import compose
+from sph.coupling import CouplingParams
 from sph.kernels import SUPPORT, kernel_id, lattice_gradient_factor, norm
 from sph.neighbours import Grid, cell_of, counting_sort
-from sph.particles import (CORE_FIELDS, IMASS, IP, IRHO, IVX, IVZ, IX, IX0, IZ, IZ0, PHASE_BOUNDARY, PHASE_SOIL,
-                           PHASE_WATER, Particles)
-from sph.coupling import CouplingParams
-from sph.coupling_scheme import CouplingScheme, soil_gravity
+from sph.particles import (IMASS, IP, IRHO, IVX, IVZ, IX, IX0, IZ, IZ0, PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER,
+                           Particles)
 from sph.soil import SoilParams
-from sph.soil_scheme import STRESS_FIELDS, SoilScheme
-from sph.water import _eos, tait, tait_b, water_rates
+from sph.water import reduce_chunks, tait, tait_b
 
 
 class Diverged(RuntimeError):
@@ -159,10 +160,10 @@ class ThreadTuner:
 
 @njit(parallel=True)
 def _verlet_advance(f, g, phase, phase_out, pid, pid_out, cell_out, cell_start, perm, xn, zn, cell_new, vol, pr,
-                    ax, az, drho, rvx, rvz, rrho, dt, dt2, euler, d, v, rho0, b, gamma, pb,
+                    ax, az, drho, rvx, rvz, rrho, dt, dt2, euler, d, v, rho0, b, gamma, pb, eos,
                     xmin, zmin, inv_size, ncx, ncz):
     """Monaghan's Verlet step fused with the cell sort: x += dt v + dt²a/2; v, ρ from step n-1 over
-    dt_{n-1} + dt (Euler when ``euler``); EOS (not on soil: its pore pressure is the soil scheme's).
+    dt_{n-1} + dt (Euler when ``euler``); Tait EOS on the phases with ``eos[phase]`` (the passes' choice).
 
     New positions and cells first (serial), counting sort, then ONE parallel pass gathers every row
     of particle perm[k] into slot k of ``g`` and updates it there (also m/ρ and p/ρ² for the water pass).
@@ -208,7 +209,7 @@ def _verlet_advance(f, g, phase, phase_out, pid, pid_out, cell_out, cell_start, 
         g[IX, k] = xn[s]
         g[IZ, k] = zn[s]
         g[IRHO, k] = rnew
-        if ph != PHASE_SOIL:
+        if eos[ph]:
             p = tait(rnew, rho0, b, gamma, pb)
             if ph == PHASE_BOUNDARY and p < 0.0:
                 p = 0.0
@@ -220,7 +221,7 @@ def _verlet_advance(f, g, phase, phase_out, pid, pid_out, cell_out, cell_start, 
 
 @njit(parallel=True)
 def _symplectic_update(f, phase, ax, az, drho, rx, rz, rvx, rvz, rrho, dt, corrector, d, v, rho0, b, gamma, pb,
-                       xmin, zmin, inv_size, ncx, ncz, cell):
+                       eos, xmin, zmin, inv_size, ncx, ncz, cell):
     """Symplectic position Verlet: predictor (half step from n, saving state n) or corrector (from n to n+1)."""
     for i in prange(f.shape[1]):
         if corrector:
@@ -260,10 +261,11 @@ def _symplectic_update(f, phase, ax, az, drho, rx, rz, rvx, rvz, rrho, dt, corre
         f[IX, i] = x
         f[IZ, i] = z
         f[IRHO, i] = rnew
-        p = tait(rnew, rho0, b, gamma, pb)
-        if phase[i] == PHASE_BOUNDARY and p < 0.0:
-            p = 0.0
-        f[IP, i] = p
+        if eos[phase[i]]:
+            p = tait(rnew, rho0, b, gamma, pb)
+            if phase[i] == PHASE_BOUNDARY and p < 0.0:
+                p = 0.0
+            f[IP, i] = p
         cell[i] = cell_of(x, z, xmin, zmin, inv_size, ncx, ncz)
 
 
@@ -285,6 +287,40 @@ def _resort(f, g, phase, phase_out, pid, pid_out, cell, cell_out, cell_start, pe
         pr[k] = g[IP, k] * inv_rho * inv_rho
 
 
+@njit(parallel=True)
+def _eos(f, phase, rho0, b, gamma, background, eos):
+    """Pressure from density (Eq. 10) of the phases with ``eos[phase]``; boundary pressure clamped at >= 0."""
+    for i in prange(f.shape[1]):
+        if eos[phase[i]]:
+            p = tait(f[IRHO, i], rho0, b, gamma, background)
+            if phase[i] == PHASE_BOUNDARY and p < 0.0:
+                p = 0.0
+            f[IP, i] = p
+
+
+@njit(parallel=True)
+def _extremes(phase, vx, vz, ax, az, nchunk):
+    """Max |a|², max |v|² over the moving (non-boundary) particles and the NaN/inf checksum of a and v."""
+    n = phase.size
+    part = np.zeros((nchunk, 3))
+    for ch in prange(nchunk):
+        amax2 = 0.0
+        vmax2 = 0.0
+        chk = 0.0
+        for i in range((ch * n) // nchunk, ((ch + 1) * n) // nchunk):
+            if phase[i] == PHASE_BOUNDARY:
+                continue
+            a2 = ax[i] * ax[i] + az[i] * az[i]
+            v2 = vx[i] * vx[i] + vz[i] * vz[i]
+            amax2 = max(amax2, a2)
+            vmax2 = max(vmax2, v2)
+            chk += a2 + v2
+        part[ch, 0] = amax2
+        part[ch, 1] = vmax2
+        part[ch, 2] = chk
+    return reduce_chunks(part, nchunk)
+
+
 @njit
 def _all_cells(f, xmin, zmin, inv_size, ncx, ncz, cell):
     """Cell index of every particle."""
@@ -293,26 +329,15 @@ def _all_cells(f, xmin, zmin, inv_size, ncx, ncz, cell):
 
 
 class Simulation:
-    """A running water scene: particles (sorted by cell internally), parameters, wall motion, clock."""
+    """A running scene: particles (sorted by cell internally), the composed passes, wall motion, clock."""
 
     def __init__(self, particles: Particles, dx: float, water: WaterParams, numerics: Numerics,
                  motion: WallMotion | None, domain, threads: int | None = None, soil: SoilParams | None = None,
                  coupling: CouplingParams | None = None):
         if not dx > 0:
             raise ValueError("Simulation: dx must be positive")
-        has_soil = bool(np.any(particles.phase == PHASE_SOIL))
-        self._has_water = bool(np.any(particles.phase == PHASE_WATER))
-        if has_soil and soil is None:
-            raise ValueError("Simulation: soil particles need soil=SoilParams(...) (sph.soil)")
-        coupled = has_soil and self._has_water
-        if coupled and coupling is None:
-            raise ValueError("Simulation: soil and water particles in one scene need coupling=CouplingParams(...) "
-                             "(sph.coupling: saturated soil)")
-        if coupled and numerics.integrator != "verlet":
-            raise ValueError("Simulation: the soil-water coupling runs with integrator='verlet' only")
-        if not (has_soil or self._has_water):
-            raise ValueError("Simulation: the scene has no water or soil particles")
         self.dx, self.water, self.numerics = float(dx), water, numerics
+        self.soil_params, self.coupling_params = soil, coupling
         self.motion = motion if motion is not None else WallMotion()
         self.h = numerics.h_factor * self.dx
         self.grid = Grid.over(domain, SUPPORT * self.h)
@@ -320,29 +345,28 @@ class Simulation:
         self.threads = min(threads or numba.config.NUMBA_NUM_THREADS, numba.config.NUMBA_NUM_THREADS)
         self.nchunk = 8 * self.threads
         self.tuner = ThreadTuner(self.threads)  # thread count actually used, adapted at run time
-        self._kid = kernel_id(numerics.kernel)
+        self.kid = kernel_id(numerics.kernel)
         # ∇_i W_ij = x_ij fac g(q), scaled so that the gradient of a linear field is exact on the starting lattice
-        self._fac = (norm(numerics.kernel, self.h) / (self.h * self.h)
-                     * lattice_gradient_factor(numerics.kernel, numerics.h_factor))
+        self.fac = (norm(numerics.kernel, self.h) / (self.h * self.h)
+                    * lattice_gradient_factor(numerics.kernel, numerics.h_factor))
         self._b = tait_b(water.rho0, water.c0, water.gamma)
-        self._nu = water.viscosity / water.rho0
+        self.t, self.steps, self.dt, self.dt_limit = 0.0, 0, 0.0, ""
 
         self.particles = particles.copy()
         pt = self.particles
+        self._given_fields = pt.names  # what a copy of this scene starts from (``warmup``)
         if numerics.integrator == "verlet":
             self._rows = tuple(pt.add_field(name, pt.field(src)) for name, src in
                                (("vx_prev", "vx"), ("vz_prev", "vz"), ("rho_prev", "rho")))
         else:
             self._rows = tuple(pt.add_field(name, pt.field(src)) for name, src in
                                (("x_n", "x"), ("z_n", "z"), ("vx_n", "vx"), ("vz_n", "vz"), ("rho_n", "rho")))
-        # the soil phase (sph.soil_scheme): built only when the scene has soil particles
-        g_soil = soil_gravity(numerics.gravity, coupling, water.rho0) if coupled else numerics.gravity
-        self.soil = SoilScheme(pt, soil, numerics.integrator, self._kid, self.h, self.dx, g_soil,
-                               self.nchunk) if has_soil else None
-        # the soil-water coupling (sph.coupling_scheme): only when the scene has both phases
-        self.coupling = CouplingScheme(pt, coupling, water, self._kid, self.h, norm(numerics.kernel, self.h),
-                                       self._fac, numerics.gravity) if coupled else None
-        self._c = max(water.c0 if self._has_water else 0.0, self.soil.sound_speed if has_soil else 0.0)
+        self.passes = compose(self, frozenset(np.unique(pt.phase).tolist()), water, numerics, soil, coupling)
+        self._eos_mask = np.zeros(3, dtype=np.bool_)
+        for p in self.passes:
+            self._eos_mask[list(p.eos_phases)] = True
+        self._c = max(p.signal_speed for p in self.passes)
+        self._dt_limits = [lim for p in self.passes for lim in p.dt_limits()]
         n = pt.n
         self._ax, self._az, self._drho = np.zeros(n), np.zeros(n), np.zeros(n)
         self._vol, self._pr = np.zeros(n), np.zeros(n)
@@ -355,24 +379,73 @@ class Simulation:
         self._phase_b = np.empty_like(pt.phase)
         self._pid_b = np.empty_like(pt.pid)
 
-        self.t, self.steps, self.dt, self.dt_limit = 0.0, 0, 0.0, ""
         self.dt_limit_counts = {name: 0 for name in LIMITS}
         self.compile_seconds = 0.0
         self._dt_prev = 0.0
         self._dt_first = None
-        self._gx, self._gz = (float(g) for g in numerics.gravity)
-        self._dt_visc = numerics.viscous_coeff * self.h * self.h / self._nu if self._nu > 0 else math.inf
 
-        d, v = self.motion.state(self.t)
-        place_boundary(pt.data, pt.phase, d, v)
-        _eos(pt.data, pt.phase, water.rho0, self._b, water.gamma, water.background_pressure)
-        if self.soil is not None:
-            self.soil.clear_pore_pressure(pt.data, pt.phase)
+        for p in self.passes:
+            p.prepare(self)
+        _eos(pt.data, pt.phase, water.rho0, self._b, water.gamma, water.background_pressure, self._eos_mask)
         g = self.grid
         _all_cells(pt.data, g.xmin, g.zmin, 1.0 / g.size, g.ncx, g.ncz, self._cell)
         self._sort()
-        if self.coupling is not None:
-            self.coupling.start(pt.data, pt.phase, self._cell, self._cell_start, g.ncx, g.ncz)
+        for p in self.passes:
+            p.start(self)
+
+    # -- what the passes read (``sph.passes.base``) ---------------------------------------------------------
+    @property
+    def f(self) -> np.ndarray:
+        """The particle matrix (rows of ``particles.data``) in the current cell order."""
+        return self.particles.data
+
+    @property
+    def phase(self) -> np.ndarray:
+        return self.particles.phase
+
+    @property
+    def cell(self) -> np.ndarray:
+        return self._cell
+
+    @property
+    def cell_start(self) -> np.ndarray:
+        return self._cell_start
+
+    @property
+    def ax(self) -> np.ndarray:
+        return self._ax
+
+    @property
+    def az(self) -> np.ndarray:
+        return self._az
+
+    @property
+    def drho(self) -> np.ndarray:
+        return self._drho
+
+    @property
+    def vol(self) -> np.ndarray:
+        """m/ρ per particle (refreshed by every sort)."""
+        return self._vol
+
+    @property
+    def pr(self) -> np.ndarray:
+        """p/ρ² per particle (refreshed by every sort)."""
+        return self._pr
+
+    @property
+    def perm(self) -> np.ndarray:
+        """After the advance: new index -> index before it."""
+        return self._perm
+
+    @property
+    def dt_prev(self) -> float:
+        return self._dt_prev
+
+    @property
+    def pass_names(self) -> tuple[str, ...]:
+        """The passes this scene runs, in order (``sph.compose.ORDER``)."""
+        return tuple(p.name for p in self.passes)
 
     # -- internal passes ---------------------------------------------------------------------------------
     def _sort(self):
@@ -390,25 +463,19 @@ class Simulation:
         self._cell, self._cell_b = self._cell_b, self._cell
 
     def _rates(self):
-        pt, w, g = self.particles, self.water, self.grid
-        if self.coupling is not None:  # saturated soil: soil pass, then water, walls and coupling terms
-            chk = self.soil.rates(pt.data, pt.phase, self._cell, self._cell_start, g.ncx, g.ncz, self._kid,
-                                  self.h, self._fac, self._ax, self._az, self._drho)[2]
-            amax2, vmax2, chk2 = self.coupling.rates(pt.data, pt.phase, self._cell, self._cell_start, g.ncx, g.ncz,
-                                                     self._dt_prev, self._ax, self._az, self._drho)
-            return amax2, vmax2, chk + chk2
-        if self.soil is not None:  # soil-only scene: no water pass
-            return self.soil.rates(pt.data, pt.phase, self._cell, self._cell_start, g.ncx, g.ncz, self._kid,
-                                   self.h, self._fac, self._ax, self._az, self._drho)
-        return water_rates(pt.data, pt.phase, self._vol, self._pr, self._cell, self._cell_start, g.ncx, g.ncz, self.nchunk, self._kid,
-                           self.h, self._fac, w.rho0, w.c0, w.viscosity, w.alpha, w.beta, w.delta,
-                           self._gx, self._gz, self._ax, self._az, self._drho)
+        """Every pass's rates, in order; returns (max |a|², max |v|², checksum) over the moving particles."""
+        chk = 0.0
+        for p in self.passes:
+            chk += p.rates(self)
+        pt = self.particles
+        amax2, vmax2, chk2 = _extremes(pt.phase, pt.vx, pt.vz, self._ax, self._az, self.nchunk)
+        return amax2, vmax2, chk + chk2
 
     def _choose_dt(self, amax2: float, vmax2: float, dt_cap: float | None) -> tuple[float, str]:
         nm = self.numerics
         cands = [(nm.cfl * self.h / (self._c + math.sqrt(vmax2)), "cfl"),
                  (nm.force_coeff * math.sqrt(self.h / math.sqrt(amax2)) if amax2 > 0 else math.inf, "force"),
-                 (self._dt_visc, "viscous")]
+                 *self._dt_limits]
         if nm.dt_max is not None:
             cands.append((nm.dt_max, "max"))
         dt, name = min(cands)
@@ -429,7 +496,8 @@ class Simulation:
             numba.set_num_threads(self.tuner.active)
         amax2, vmax2, chk = self._rates()
         if not math.isfinite(chk):
-            raise Diverged(f"NaN/inf in the water rates at t = {self.t:.6g} s, step {self.steps}")
+            raise Diverged(f"NaN/inf in the rates ({', '.join(self.pass_names)}) at t = {self.t:.6g} s, "
+                           f"step {self.steps}")
         dt, name = self._choose_dt(amax2, vmax2, dt_cap)
         if self._dt_first is None:
             self._dt_first = dt
@@ -439,27 +507,28 @@ class Simulation:
         inv = 1.0 / g.size
         if self.numerics.integrator == "verlet":
             euler = self.steps % self.numerics.verlet_correct_every == 0
+            dt2 = self._dt_prev + dt
             d, v = self.motion.state(self.t + dt)
-            if self.soil is not None:  # stresses first: the fused pass below reorders every row
-                self.soil.verlet(pt.data, pt.phase, dt, self._dt_prev + dt, euler)
+            for p in self.passes:  # before the fused advance, which reorders every row
+                p.before_advance(self, dt, dt2, euler)
             _verlet_advance(pt.data, self._g, pt.phase, self._phase_b, pt.pid, self._pid_b, self._cell_b,
                             self._cell_start, self._perm, self._xn, self._zn, self._cell_new, self._vol, self._pr,
-                            self._ax, self._az, self._drho, *self._rows, dt, self._dt_prev + dt, euler, d, v,
-                            w.rho0, self._b, w.gamma, w.background_pressure, g.xmin, g.zmin, inv, g.ncx, g.ncz)
+                            self._ax, self._az, self._drho, *self._rows, dt, dt2, euler, d, v,
+                            w.rho0, self._b, w.gamma, w.background_pressure, self._eos_mask,
+                            g.xmin, g.zmin, inv, g.ncx, g.ncz)
             self._swap()
-            if self.coupling is not None:  # implicit seepage drag over this step's velocity interval
-                self.coupling.after_step(pt.data, pt.phase, self._cell, self._cell_start, g.ncx, g.ncz, self._perm,
-                                         self._ax, self._az, dt if euler else self._dt_prev + dt, dt)
+            for p in self.passes:
+                p.after_advance(self, dt, dt if euler else dt2)
         else:
             for corrector, frac in ((False, 0.5), (True, 1.0)):
                 if corrector:
                     self._rates()
                 d, v = self.motion.state(self.t + frac * dt)
                 _symplectic_update(pt.data, pt.phase, self._ax, self._az, self._drho, *self._rows, dt, corrector,
-                                   d, v, w.rho0, self._b, w.gamma, w.background_pressure,
+                                   d, v, w.rho0, self._b, w.gamma, w.background_pressure, self._eos_mask,
                                    g.xmin, g.zmin, inv, g.ncx, g.ncz, self._cell)
-                if self.soil is not None:
-                    self.soil.symplectic(pt.data, pt.phase, dt, corrector)
+                for p in self.passes:
+                    p.after_half(self, dt, corrector)
                 self._sort()
         self.t += dt
         self.steps += 1
@@ -482,8 +551,7 @@ class Simulation:
     def state(self) -> dict[str, np.ndarray]:
         """Copies of the fields in original particle order (by pid)."""
         pt = self.particles
-        names = ["x", "z", "vx", "vz", "rho", "p"] + [n for n in ("sxx", "szz", "sxz", "syy", "porosity")
-                                                     if pt.has_field(n)]
+        names = PARTICLE_VARIABLES + tuple(name for p in self.passes for name in p.output)
         return {name: pt.in_original_order(name) for name in names}
 
     def checkpoint(self) -> dict[str, np.ndarray]:
@@ -520,13 +588,11 @@ class Simulation:
         t0 = time.perf_counter()
         pt = self.particles
         keep = np.concatenate([np.flatnonzero(pt.phase == ph)[:8] for ph in (PHASE_BOUNDARY, PHASE_WATER, PHASE_SOIL)])
-        names = CORE_FIELDS + (STRESS_FIELDS if self.soil is not None else ()) + (
-            ("porosity", "drag_sum") if self.coupling is not None else ())
+        names = self._given_fields
         tiny = Particles(pt.data[[pt.row(k) for k in names]][:, keep].copy(), pt.phase[keep].copy(),
                          np.arange(keep.size, dtype=np.int64), names)
         sim = Simulation(tiny, self.dx, self.water, self.numerics, self.motion, self.domain, self.threads,
-                         None if self.soil is None else self.soil.params,
-                         None if self.coupling is None else self.coupling.params)
+                         self.soil_params, self.coupling_params)
         sim.step(dt_cap=1e-9)
         sim.step(dt_cap=1e-9)
         self.compile_seconds += time.perf_counter() - t0

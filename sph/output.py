@@ -11,10 +11,11 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
+from data_schemas.scene import COUPLING_VARIABLES, STRESS_VARIABLES
 from data_schemas.variables import attrs as cf_attrs
 from sph.particles import PHASE_SOIL
 
-SOIL_VARIABLES = ("sxx", "szz", "sxz", "syy", "porosity")
+SOIL_VARIABLES = STRESS_VARIABLES + COUPLING_VARIABLES  # NaN at particles that are not soil
 
 
 class SnapshotWriter:

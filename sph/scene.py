@@ -16,17 +16,16 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from data_schemas.errors import InputError
-from data_schemas.scene import OUTPUT_VARIABLES, Scene
+from data_schemas.scene import COUPLING_VARIABLES, PARTICLE_VARIABLES, STRESS_VARIABLES, Scene
 from sph.boundaries import WallMotion, wall_motion
 from sph.coupling import CouplingParams
 from sph.coupling_scene import pore_water_porosity, saturated_soil
+from sph.geometry import body_lattice, cells_in, free_surface_height, wall_particles
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
 from sph.soil import SoilParams
-from sph.soil_scene import SOIL_OUTPUT, soil_material, soil_state
+from sph.soil_scene import soil_material, soil_state
 from sph.water import tait_density
-
-_EPS = 1e-9  # lattice tolerance, in units of dx
 
 
 @dataclasses.dataclass
@@ -49,45 +48,6 @@ class Setup:
     coupling: CouplingParams | None = None
 
 
-def lattice_rectangle(rect, dx: float) -> tuple[np.ndarray, np.ndarray]:
-    """Integer lattice indices (i, k) whose centres ((i+.5)dx, (k+.5)dx) lie in [x0, x1) x [z0, z1)."""
-    x0, z0, x1, z1 = (float(v) / dx for v in rect)
-    i = np.arange(math.ceil(x0 - 0.5 - _EPS), math.ceil(x1 - 0.5 - _EPS))
-    k = np.arange(math.ceil(z0 - 0.5 - _EPS), math.ceil(z1 - 0.5 - _EPS))
-    ii, kk = np.meshgrid(i, k, indexing="ij")
-    return ii.ravel(), kk.ravel()
-
-
-def points_in_polygon(x: np.ndarray, z: np.ndarray, polygon) -> np.ndarray:
-    """Even-odd rule: True where (x, z) is inside the closed polygon [[x, z], ...]."""
-    poly = np.asarray(polygon, dtype=np.float64)
-    inside = np.zeros(x.shape, dtype=bool)
-    for (xa, za), (xb, zb) in zip(poly, np.roll(poly, -1, axis=0)):
-        if za == zb:
-            continue
-        crosses = (za > z) != (zb > z)
-        x_cross = xa + (z - za) * (xb - xa) / (zb - za)
-        inside ^= crosses & (x < x_cross)
-    return inside
-
-
-def lattice_polygon(polygon, dx: float) -> tuple[np.ndarray, np.ndarray]:
-    """Integer lattice indices whose centres lie inside the polygon."""
-    pts = np.asarray(polygon, dtype=np.float64)
-    xmin, zmin = pts.min(axis=0)
-    xmax, zmax = pts.max(axis=0)
-    i, k = lattice_rectangle((xmin, zmin, xmax + dx, zmax + dx), dx)
-    keep = points_in_polygon((i + 0.5) * dx, (k + 0.5) * dx, pts)
-    return i[keep], k[keep]
-
-
-def body_lattice(body, dx: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lattice indices of one scene body (rectangle or polygon)."""
-    if body.rectangle is not None:
-        return lattice_rectangle(body.rectangle, dx)
-    return lattice_polygon(body.polygon, dx)
-
-
 def lattice_of_kind(scene: Scene, kind: str, dx: float) -> tuple[np.ndarray, np.ndarray]:
     """Union of the lattice cells of every body of ``kind`` (overlapping bodies do not double particles)."""
     cells = [np.empty((0, 2), dtype=np.int64)]
@@ -100,39 +60,6 @@ def lattice_of_kind(scene: Scene, kind: str, dx: float) -> tuple[np.ndarray, np.
         cells.append(np.stack([i, k], axis=1).astype(np.int64))
     ik = np.unique(np.concatenate(cells), axis=0)
     return ik[:, 0], ik[:, 1]
-
-
-def free_surface_height(i: np.ndarray, k: np.ndarray, dx: float) -> np.ndarray:
-    """Height H of the free surface above each lattice particle: the top of its contiguous column of water."""
-    order = np.lexsort((-k, i))
-    i_s, k_s = i[order], k[order]
-    starts = np.ones(len(i_s), dtype=bool)
-    starts[1:] = (i_s[1:] != i_s[:-1]) | (k_s[:-1] - k_s[1:] != 1)
-    seg = np.cumsum(starts) - 1
-    top = (k_s[starts][seg] + 1) * dx
-    out = np.empty(len(i), dtype=np.float64)
-    out[order] = top
-    return out
-
-
-def wall_particles(length: float, height: float, dx: float, layers: int, closed_top: bool):
-    """Boundary particle centres outside the inside faces: floor, two side walls, corners, optional lid."""
-    nx = max(1, round(length / dx))
-    nz = max(1, round(height / dx))
-    x_in = (np.arange(nx) + 0.5) * (length / nx)
-    z_in = (np.arange(nz) + 0.5) * (height / nz)
-    off = (np.arange(layers) + 0.5) * dx
-    x_all = np.concatenate([-off[::-1], x_in, length + off])
-    xs, zs = [], []
-    for zc in [-off] + ([height + off] if closed_top else []):  # floor (and lid), corners included
-        xx, zz = np.meshgrid(x_all, zc, indexing="ij")
-        xs.append(xx.ravel())
-        zs.append(zz.ravel())
-    for xc in (-off, length + off):  # side walls
-        xx, zz = np.meshgrid(xc, z_in, indexing="ij")
-        xs.append(xx.ravel())
-        zs.append(zz.ravel())
-    return np.concatenate(xs), np.concatenate(zs)
 
 
 def _water_params(scene: Scene, depth: float, g: float) -> WaterParams:
@@ -179,16 +106,6 @@ def _coupling(soil_bodies, has_water: bool, rho_w: float) -> CouplingParams | No
     return CouplingParams(porosity=b0.porosity, permeability_m_s=b0.permeability_m_s, grain_density=grain)
 
 
-def _cells_in(i, k, si, sk) -> np.ndarray:
-    """True where lattice cell (i, k) is one of the cells (si, sk)."""
-    if len(si) == 0:
-        return np.zeros(len(i), dtype=bool)
-    every = np.concatenate([i, k, si, sk])
-    off = int(every.min()) - 1
-    span = int(every.max()) - off + 1
-    return np.isin((i - off) * span + (k - off), (si - off) * span + (sk - off))
-
-
 def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_text: str | None = None) -> Setup:
     """Particles, engine settings and run settings of ``scene``; ``dx`` overrides ``[resolution] dx_m``."""
     if dx is None:
@@ -202,7 +119,7 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
     g = abs(float(scene.gravity_m_s2[1]))
     numerics = _numerics(scene)
 
-    # soil (sph.soil_scene): one Drucker-Prager material; saturated soil (sph.coupling) holds pore water
+    # soil (sph.soil_scene): one material (its constitutive model a plug-in, sph.soil_models); saturated soil (sph.coupling) holds pore water
     soil_bodies = [(n, b) for n, b in enumerate(scene.bodies) if b.kind == "soil"]
     soil = soil_material(soil_bodies)
     coupling = _coupling(soil_bodies, any(b.kind == "water" for b in scene.bodies), scene.water.density_kg_m3)
@@ -237,7 +154,7 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
         buoyant = dataclasses.replace(soil, density=coupling.buoyant_density(water.rho0))
         st = {**soil_state(xs, zs, free_surface_height(si, sk, dx), buoyant, g, dx),
               "rho": np.full(len(xs), soil.density), "mass": np.full(len(xs), soil.density * dx * dx)}
-        n_w = pore_water_porosity(xw, zw, _cells_in(i, k, si, sk), xs, zs, st["mass"], dx,
+        n_w = pore_water_porosity(xw, zw, cells_in(i, k, si, sk), xs, zs, st["mass"], dx,
                                   numerics.h_factor * dx, numerics.kernel, coupling)
 
     x = np.concatenate([xb, xw, xs])
@@ -250,7 +167,7 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
     rho = np.concatenate([rho, st["rho"] if st is not None else np.empty(0)])
     mass = np.concatenate([mass, st["mass"] if st is not None else np.empty(0)])
     particles = Particles.from_arrays(x, z, phase, rho, mass)
-    for name in SOIL_OUTPUT if st is not None else ():
+    for name in STRESS_VARIABLES if st is not None else ():
         particles.add_field(name, np.concatenate([np.zeros(len(xb) + len(xw)), st[name]]))
     if coupling is not None:
         particles.add_field("porosity", np.concatenate([np.ones(len(xb)), n_w, np.full(len(xs), coupling.porosity)]))
@@ -263,10 +180,10 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
     margin = (c.wall_layers + 4) * dx + sway
     domain = (-margin, c.length_m + margin, -margin, 1.5 * c.height_m + margin)
 
-    soil_vars = (SOIL_OUTPUT if soil is not None else ()) + (("porosity",) if coupling is not None else ())
+    soil_vars = (STRESS_VARIABLES if soil is not None else ()) + (COUPLING_VARIABLES if coupling is not None else ())
     variables = (tuple(scene.output.variables) if scene.output.variables is not None
-                 else ("x", "z", "vx", "vz", "rho", "p") + soil_vars)
-    unknown = [v for v in variables if v not in OUTPUT_VARIABLES[:6] + soil_vars]
+                 else PARTICLE_VARIABLES + soil_vars)
+    unknown = [v for v in variables if v not in PARTICLE_VARIABLES + soil_vars]
     if unknown:
         why = ("needs soil bodies, and this scene has none" if soil is None else
                "needs saturated soil (saturated = true in the soil body)")

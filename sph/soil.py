@@ -1,7 +1,7 @@
 """Soil phase: Drucker–Prager material parameters and the geostatic initial stress (paper §2, Eqs. 12–23).
 
-The per-particle constitutive kernels live in ``sph.soil_model``, the soil pair pass in
-``sph.soil_pass``. Stresses are effective stresses, tension positive (contract §4).
+A soil's constitutive model is a plug-in (``sph.soil_models``; Drucker–Prager the default); the soil
+pair pass is ``sph.soil_pass``. Stresses are effective stresses, tension positive (contract §4).
 """
 from __future__ import annotations
 
@@ -10,10 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sph.soil_model import (  # noqa: F401  (re-exported: the soil API in one place)
-    artificial_stress_tensors,
+from sph import soil_models
+from sph.soil_models.drucker_prager import (  # noqa: F401  (re-exported: the default model's API in one place)
     drucker_prager_constants,
-    min_dilatancy_angle_deg,
     project_to_yield,
     yield_function,
 )
@@ -21,7 +20,7 @@ from sph.soil_model import (  # noqa: F401  (re-exported: the soil API in one pl
 
 @dataclass(frozen=True)
 class SoilParams:
-    """A Drucker–Prager elastic–perfectly-plastic soil (SI units) and its SPH stabilisation constants.
+    """A soil (SI units): elasticity, strength, its constitutive model and its SPH stabilisation constants.
 
     art_stress_eps / art_stress_n: artificial stress ε and exponent n (Eq. 23); n = None means
     W(0)/W(Δp) of the kernel in use (2.55 for the cubic spline with h = 1.2Δp). The paper uses
@@ -29,7 +28,8 @@ class SoilParams:
     with the soil's P-wave speed. wall_friction_angle_deg: Coulomb friction angle φ_w of the walls against this
     soil (``sph.soil_pass.wall_friction``), opt-in: None keeps the no-slip mirror alone, whose shear is the
     adjacent soil's own; 0 makes smooth (free-slip, frictionless) walls, as an oedometer's; φ_w = φ a fully
-    rough Coulomb wall.
+    rough Coulomb wall. model: the constitutive model (``sph.soil_models``), which reads the strength keys
+    it needs and its own extra ``model_parameters`` ((name, value) pairs; defaults in the model).
     """
 
     density: float = 2000.0
@@ -44,19 +44,16 @@ class SoilParams:
     av_alpha: float = 0.1
     av_beta: float = 0.1
     wall_friction_angle_deg: float | None = None
+    model: str = "drucker_prager"
+    model_parameters: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if not self.density > 0:
             raise ValueError(f"soil density must be > 0, got {self.density}")
         if not 0 <= self.friction_angle_deg < 90:
             raise ValueError(f"friction angle must be in [0, 90) degrees, got {self.friction_angle_deg}")
-        if self.dilatancy_angle_deg > self.friction_angle_deg:
-            raise ValueError(f"dilatancy angle {self.dilatancy_angle_deg} exceeds the friction angle "
-                             f"{self.friction_angle_deg}")
         if self.cohesion_pa < 0:
             raise ValueError(f"cohesion must be >= 0, got {self.cohesion_pa}")
-        if self.friction_angle_deg == 0 and self.cohesion_pa == 0:
-            raise ValueError("a soil needs friction or cohesion (friction angle and cohesion are both 0)")
         if not self.youngs_modulus_pa > 0:
             raise ValueError(f"Young's modulus must be > 0, got {self.youngs_modulus_pa}")
         if not 0 <= self.poisson_ratio < 0.5:
@@ -67,11 +64,22 @@ class SoilParams:
             raise ValueError(f"wall friction angle must be in [0, 90) degrees, got {self.wall_friction_angle_deg}")
         if not 0 <= self.art_stress_eps <= 1:
             raise ValueError(f"artificial stress epsilon must be in [0, 1], got {self.art_stress_eps}")
-        psi_min = min_dilatancy_angle_deg(self.friction_angle_deg, self.poisson_ratio)
-        if self.dilatancy_angle_deg < psi_min:
-            raise ValueError(f"dilatancy angle {self.dilatancy_angle_deg} is too contractive for friction angle "
-                             f"{self.friction_angle_deg} and Poisson ratio {self.poisson_ratio}: at least "
-                             f"{psi_min:.2f} degrees (sph.soil_model.min_dilatancy_angle_deg)")
+        model = soil_models.get(self.model)
+        unknown = [k for k, _ in self.model_parameters if k not in model.parameters]
+        if unknown:
+            known = ", ".join(sorted(model.parameters)) or "none"
+            raise soil_models.ModelError(f"model_parameters.{unknown[0]}", f"soil model {self.model!r} has no "
+                                         f"parameter {unknown[0]!r} (its parameters: {known})")
+        model.check(self)
+
+    @property
+    def constitutive(self) -> soil_models.SoilModel:
+        """The constitutive model plug-in of this soil (``sph.soil_models``)."""
+        return soil_models.get(self.model)
+
+    def parameter(self, name: str) -> float:
+        """A model parameter: the value given in ``model_parameters``, else the model's default."""
+        return dict(self.model_parameters).get(name, self.constitutive.parameters[name])
 
     @property
     def shear_modulus(self) -> float:
@@ -149,17 +157,5 @@ def geostatic_from_depth(depth, density: float, gravity: float = 9.81,
 
 
 def initial_stress(depth, soil: SoilParams, gravity: float = 9.81) -> tuple[np.ndarray, ...]:
-    """Geostatic stress of ``soil`` that is admissible: σ_v = −ρ g depth always (vertical equilibrium), K0 raised
-    where the plane-strain cone (Eq. 13) needs it (φ above about 36° with Jaky's K0) to keep f ≤ 0.
-
-    With σ = (K σ_v, σ_v, K σ_v), f ≤ 0 needs K ≥ (1/√3 − α − k_c/|σ_v|)/(1/√3 + 2α).
-    """
-    alpha, kc = soil.alpha_kc
-    sv = np.abs(geostatic_from_depth(depth, soil.density, gravity, 1.0)[1])
-    r3 = 1.0 / math.sqrt(3.0)
-    ratio = np.divide(kc, sv, out=np.full(sv.shape, np.inf), where=sv > 0)  # k_c/|σ_v|, ∞ at the surface
-    k_min = (r3 - alpha - ratio) / (r3 + 2.0 * alpha)
-    k = np.maximum(soil.k0_value, k_min)
-    szz = -sv
-    sxx = k * szz
-    return project_to_yield(sxx, szz, np.zeros_like(szz), sxx.copy(), alpha, kc)
+    """The admissible at-rest stress (sxx, szz, sxz, syy) of ``soil`` at ``depth`` below its surface (its model's)."""
+    return soil.constitutive.initial_stress(depth, soil, gravity)

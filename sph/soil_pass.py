@@ -4,7 +4,8 @@ For each soil particle i it sums, over the neighbour rows of the cell grid (``sp
 the velocity gradient (strain rate Eq. 16, spin Eq. 17), the continuity rate (Eq. 7), and the
 momentum from the stress divergence with artificial stress and viscosity (Eq. 22 without the
 pore-pressure terms, which belong to the soil–water coupling), then the elastic trial stress rate
-(Eqs. 15, 21; the plastic part is the return mapping after the update).
+(the velocity gradient, from which the soil's constitutive model, ``sph.soil_models``, makes the stress
+rate: Eqs. 15, 21; the plastic part is the model's correction after the update).
 With tension positive the viscous term enters as −Π_ij δ^{αβ} (the paper prints +Π, the sign of
 the pressure convention; −Π is the dissipative one). Artificial stress: (R_i + R_j) f_ij^n
 (Gray et al. 2001; the paper writes R_i).
@@ -41,13 +42,11 @@ from sph.kernels import g_of_q, w_of_q
 from sph.neighbours import row_range
 from sph.particles import IMASS, IP, IRHO, IVX, IVZ, IX, IZ, PHASE_BOUNDARY, PHASE_SOIL
 from sph.soil import SoilParams
-from sph.soil_model import artificial_stress, elastic_stress_rate, return_to_yield
 from sph.water import reduce_chunks
 
 # layout of the packed material/numerics vector handed to the kernels
-(P_G, P_K, P_ALPHA, P_KC, P_SINPSI, P_C, P_AV_A, P_AV_B, P_EPS, P_N, P_INV_WDP, P_GX, P_GZ, P_MUW,
- P_VSLIP, P_ADH, P_SMOOTH) = range(17)
-N_PARAMS = 17
+(P_C, P_AV_A, P_AV_B, P_EPS, P_N, P_INV_WDP, P_GX, P_GZ, P_MUW, P_VSLIP, P_ADH, P_SMOOTH) = range(12)
+N_PARAMS = 12
 SLIP_SPEED = 1e-3  # regularisation speed of the wall's Coulomb friction, in units of the soil's P-wave speed
 
 
@@ -57,15 +56,13 @@ def default_n(kernel_id: int, h: float, dx: float) -> float:
 
 
 def pack_params(soil: SoilParams, kernel_id: int, h: float, dx: float, gravity) -> np.ndarray:
-    """The float64 vector of material and stabilisation constants the soil kernels read."""
-    alpha, kc = soil.alpha_kc
+    """The float64 vector of stabilisation and wall constants the soil pair pass reads (the constitutive
+    model packs its own, ``SoilModel.pack``)."""
     n = soil.art_stress_n if soil.art_stress_n is not None else default_n(kernel_id, h, dx)
     wdp = float(w_of_q(kernel_id, dx / h))
     if not wdp > 0:
         raise ValueError(f"the kernel support (2h = {2 * h:g} m) must exceed the particle spacing {dx:g} m")
     prm = np.zeros(N_PARAMS)
-    prm[P_G], prm[P_K] = soil.shear_modulus, soil.bulk_modulus
-    prm[P_ALPHA], prm[P_KC], prm[P_SINPSI] = alpha, kc, soil.sin_psi
     prm[P_C], prm[P_AV_A], prm[P_AV_B] = soil.sound_speed, soil.av_alpha, soil.av_beta
     prm[P_EPS], prm[P_N], prm[P_INV_WDP] = soil.art_stress_eps, n, 1.0 / wdp
     prm[P_GX], prm[P_GZ] = float(gravity[0]), float(gravity[1])
@@ -128,6 +125,48 @@ def wall_normal(f, phase, cell_start, c, ncx, ncz, kid, h, fac, xi, zi):
     return nx / nn, nz / nn
 
 
+@njit
+def artificial_stress(sxx, szz, sxz, rho, eps):
+    """Gray et al. (2001) artificial stress R (Eq. 23): −ε σ'_k/ρ² on tensile in-plane principal axes only.
+
+    Principal stresses of the x–z block, positive parts scaled, rotated back; returns (Rxx, Rzz, Rxz).
+    """
+    half_diff = 0.5 * (sxx - szz)
+    rad = math.sqrt(half_diff * half_diff + sxz * sxz)
+    mean = 0.5 * (sxx + szz)
+    s1 = mean + rad
+    s2 = mean - rad
+    inv = -eps / (rho * rho)
+    r1 = inv * s1 if s1 > 0.0 else 0.0
+    r2 = inv * s2 if s2 > 0.0 else 0.0
+    if rad > 0.0:
+        c2 = half_diff / rad  # cos 2θ of the first principal axis
+        s2t = sxz / rad  # sin 2θ
+    else:
+        c2, s2t = 1.0, 0.0
+    cos_sq = 0.5 * (1.0 + c2)
+    sin_sq = 0.5 * (1.0 - c2)
+    return cos_sq * r1 + sin_sq * r2, sin_sq * r1 + cos_sq * r2, 0.5 * s2t * (r1 - r2)
+
+
+@njit(parallel=True)
+def _artificial_stress_all(sxx, szz, sxz, rho, eps, idx, rxx, rzz, rxz):
+    """R tensors (Eq. 23) of the particles listed in idx, into rxx, rzz, rxz (others untouched)."""
+    for k in prange(idx.shape[0]):
+        i = idx[k]
+        rxx[i], rzz[i], rxz[i] = artificial_stress(sxx[i], szz[i], sxz[i], rho[i], eps)
+
+
+def artificial_stress_tensors(sxx, szz, sxz, rho, eps: float = 0.3) -> tuple[np.ndarray, ...]:
+    """R (Rxx, Rzz, Rxz) of Eq. 23 for arrays of stresses (Pa) and densities (kg m-3)."""
+    b = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (sxx, szz, sxz, rho)))
+    shape, flat = b[0].shape, [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in b]
+    n = flat[0].shape[0]
+    out = [np.zeros(n) for _ in range(3)]
+    _artificial_stress_all(*flat, float(eps), np.arange(n, dtype=np.int64), *out)
+    return tuple(a.reshape(shape) for a in out)
+
+
 @njit(parallel=True)
 def artificial_stress_pass(f, phase, isig, eps, rart):
     """R (Eq. 23) of every soil particle into rart[0:3] = (Rxx, Rzz, Rxz), zero elsewhere; before the pair pass.
@@ -145,10 +184,11 @@ def artificial_stress_pass(f, phase, isig, eps, rart):
 
 
 @njit(parallel=True)
-def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, rart, prm, ax, az, drho, dsig):
-    """Fused soil gather: acceleration, density rate and stress rate of every soil particle.
+def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, rart, prm, ax, az, drho, grad):
+    """Fused soil gather: acceleration, density rate and velocity gradient of every soil particle.
 
-    Writes entries of soil particles only (dsig[0:4] = d(sxx, szz, sxz, syy)/dt; ``isig`` = their rows). ``fac`` = norm/h² so that ∇_i W_ij = x_ij fac g(q), as in
+    Writes entries of soil particles only (grad[0:4] = ∂vx/∂x, ∂vx/∂z, ∂vz/∂x, ∂vz/∂z; ``isig`` = the rows of
+    sxx, szz, sxz, syy). ``fac`` = norm/h² so that ∇_i W_ij = x_ij fac g(q), as in
     ``sph.water``. Returns (max |a|², max |v|², checksum) over soil particles, reduced from per-chunk
     partials (the checksum is NaN/inf if any rate is).
     """
@@ -164,7 +204,7 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
     av_b = prm[P_AV_B]
     use_art = prm[P_EPS] > 0.0
     smooth = prm[P_SMOOTH] > 0.0
-    isxx, iszz, isxz, isyy = isig[0], isig[1], isig[2], isig[3]
+    isxx, iszz, isxz = isig[0], isig[1], isig[2]
     rxx, rzz, rxz = rart[0], rart[1], rart[2]
     part = np.zeros((nchunk, 3))
     for ch in prange(nchunk):
@@ -298,20 +338,17 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
             az[i] = azi
             dr = -rhoi * (lxx + lzz)
             drho[i] = dr
-            exz = 0.5 * (lxz + lzx)
-            wxz = 0.5 * (lxz - lzx)
-            d1, d2, d3, d4 = elastic_stress_rate(sxxi, szzi, sxzi, f[isyy, i], lxx, lzz, exz, wxz, prm[P_G], prm[P_K])
-            dsig[0, i] = d1
-            dsig[1, i] = d2
-            dsig[2, i] = d3
-            dsig[3, i] = d4
+            grad[0, i] = lxx
+            grad[1, i] = lxz
+            grad[2, i] = lzx
+            grad[3, i] = lzz
             a2 = axi * axi + azi * azi
             v2 = vxi * vxi + vzi * vzi
             if a2 > amax2:
                 amax2 = a2
             if v2 > vmax2:
                 vmax2 = v2
-            chk += a2 + dr + d1 + d2 + d3 + d4
+            chk += a2 + dr + lxx + lxz + lzx + lzz
         part[ch, 0] = amax2
         part[ch, 1] = vmax2
         part[ch, 2] = chk
@@ -319,35 +356,29 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
 
 
 @njit(parallel=True)
-def soil_verlet_update(f, phase, isig, iprev, dsig, dt, dt2, euler, alpha, kc, dil):
-    """Stress of soil particles by Monaghan's Verlet (σ^{n+1} = σ^{n-1} + dt2 σ̇^n; Euler when ``euler``) with the
-    elastic trial rate, then the backward-Euler Drucker–Prager return; pore pressure p = 0 (no water coupling)."""
+def rows_verlet_update(f, phase, irows, iprev, rates, dt, dt2, euler):
+    """Rows ``irows`` of soil particles by Monaghan's Verlet (y^{n+1} = y^{n-1} + dt2 ẏ^n; Euler when ``euler``),
+    the schedule of velocity and density; ``iprev`` holds y^{n-1}."""
     for i in prange(phase.shape[0]):
         if phase[i] != PHASE_SOIL:
             continue
-        for k in range(4):
-            cur = f[isig[k], i]
-            new = cur + dt * dsig[k, i] if euler else f[iprev[k], i] + dt2 * dsig[k, i]
+        for k in range(irows.shape[0]):
+            cur = f[irows[k], i]
+            new = cur + dt * rates[k, i] if euler else f[iprev[k], i] + dt2 * rates[k, i]
             f[iprev[k], i] = cur
-            f[isig[k], i] = new
-        f[isig[0], i], f[isig[1], i], f[isig[2], i], f[isig[3], i] = return_to_yield(
-            f[isig[0], i], f[isig[1], i], f[isig[2], i], f[isig[3], i], alpha, kc, dil)
-        f[IP, i] = 0.0
+            f[irows[k], i] = new
 
 
 @njit(parallel=True)
-def soil_symplectic_update(f, phase, isig, isave, dsig, dt, corrector, alpha, kc, dil):
-    """Stress of soil particles, symplectic predictor (σ^n saved, half step) or corrector (σ^n + dt σ̇^{n+½}) with
-    the elastic trial rate, then the backward-Euler Drucker–Prager return; pore pressure p = 0."""
+def rows_symplectic_update(f, phase, irows, isave, rates, dt, corrector):
+    """Rows ``irows`` of soil particles, symplectic predictor (y^n saved in ``isave``, half step) or corrector
+    (y^n + dt ẏ^{n+½})."""
     for i in prange(phase.shape[0]):
         if phase[i] != PHASE_SOIL:
             continue
-        for k in range(4):
+        for k in range(irows.shape[0]):
             if corrector:
-                f[isig[k], i] = f[isave[k], i] + dt * dsig[k, i]
+                f[irows[k], i] = f[isave[k], i] + dt * rates[k, i]
             else:
-                f[isave[k], i] = f[isig[k], i]
-                f[isig[k], i] += 0.5 * dt * dsig[k, i]
-        f[isig[0], i], f[isig[1], i], f[isig[2], i], f[isig[3], i] = return_to_yield(
-            f[isig[0], i], f[isig[1], i], f[isig[2], i], f[isig[3], i], alpha, kc, dil)
-        f[IP, i] = 0.0
+                f[isave[k], i] = f[irows[k], i]
+                f[irows[k], i] += 0.5 * dt * rates[k, i]

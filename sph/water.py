@@ -55,6 +55,34 @@ def _eos(f, phase, rho0, b, gamma, background):
         f[IP, i] = p
 
 
+@njit(inline="always")
+def momentum_pair(pp, mj, volj, vr, dvx, dvz, ddx, ddz, r2, fr, inv, h, rhoi, rhoj, ci, cj, vmu, alpha, beta):
+    """Acceleration of water particle i from neighbour j (Eq. 8): pressure, Monaghan's Π, Morris viscosity.
+
+    The one home of the water pair terms, read by the water-only pass and by the coupled pass. ``pp``: the
+    pressure term per unit m_j (p_i/ρ_i² + p_j/ρ_j² in free water; the caller's porosity-weighted form in
+    the pores); Π = (−α c̄ μ_ij + β μ_ij²)/ρ̄ on approaching pairs (Eqs. 24, 27; c = c0 (ρ/ρ0)³ given as
+    ci, cj); viscosity m_j 2μ/(ρ_i ρ_j) (x·∇W)/(r² + η²) v_ij as vmu volj with vmu = 2μ/ρ_i, volj the
+    neighbour's volume; ``inv`` = 1/(r² + η²), ∇_i W = x_ij fr.
+    """
+    muij = h * min(vr, 0.0) * inv
+    pterm = pp + (-alpha * 0.5 * (ci + cj) * muij + beta * muij * muij) / (0.5 * (rhoi + rhoj))
+    lam = vmu * volj * r2 * fr * inv
+    return lam * dvx - mj * pterm * ddx * fr, lam * dvz - mj * pterm * ddz * fr
+
+
+@njit(inline="always")
+def delta_pair(rhoi, rhoj, gcorr, gx, gz, ddx, ddz, r2, fr, inv, volj):
+    """δ-SPH density diffusion of pair ij less its hydrostatic part (Fourtakas et al. 2019), per δ h c0."""
+    return 2.0 * (rhoi - rhoj - gcorr * (gx * ddx + gz * ddz)) * r2 * fr * inv * volj
+
+
+def viscous_dt(water, numerics, h: float) -> float:
+    """The viscous time-step limit C_v h²/ν of the water (∞ without viscosity)."""
+    nu = water.viscosity / water.rho0
+    return numerics.viscous_coeff * h * h / nu if nu > 0 else np.inf
+
+
 BOUNDARY_COST = 0.25  # work of a boundary particle relative to a water particle in the water pass
 
 
@@ -203,16 +231,14 @@ def water_rates(f, phase, vol, pr, cell, cell_start, ncx, ncz, nchunk, kid, h, f
                 vr = dvx * ddx + dvz * ddz
                 inv = 1.0 / (r2 + eta2)
                 sd += volj * vr * fr  # Eq. 7
-                muij = h * min(vr, 0.0) * inv  # Eq. 27, only approaching pairs (Eq. 24)
                 tj = rhoj * inv_rho0
                 cj = c0 * tj * tj * tj
-                pterm = pri + pr[j] + (-alpha * 0.5 * (ci + cj) * muij + beta * muij * muij) / (0.5 * (rhoi + rhoj))
-                rfr = r2 * fr * inv
-                lam = vmu * volj * rfr  # Morris: m_j 2μ/(ρ_i ρ_j) x·∇W/(r²+η²)
-                sax += lam * dvx - mj * pterm * ddx * fr  # Eq. 8
-                saz += lam * dvz - mj * pterm * ddz * fr
+                pax, paz = momentum_pair(pri + pr[j], mj, volj, vr, dvx, dvz, ddx, ddz, r2, fr, inv, h, rhoi, rhoj,
+                                         ci, cj, vmu, alpha, beta)
+                sax += pax
+                saz += paz
                 # δ-SPH between water particles, minus the hydrostatic density difference
-                sdiff += wmask[j] * 2.0 * (rhoi - rhoj - gcorr * (gx * ddx + gz * ddz)) * rfr * volj
+                sdiff += wmask[j] * delta_pair(rhoi, rhoj, gcorr, gx, gz, ddx, ddz, r2, fr, inv, volj)
             axi = sax + gx
             azi = saz + gz
             ax[i] = axi

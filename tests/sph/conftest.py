@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sph.particles import PHASE_BOUNDARY, PHASE_WATER, Particles
-from sph.scene import lattice_rectangle, wall_particles
+from sph.geometry import lattice_rectangle, wall_particles
 from sph.water import tait_density
 
 

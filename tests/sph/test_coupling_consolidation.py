@@ -25,7 +25,7 @@ import pytest
 from pathlib import Path
 
 from sph.coupling import CouplingParams
-from sph.coupling_scene import saturated_layer, terzaghi_excess
+from sph_builders import saturated_layer, terzaghi_excess
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_SOIL, PHASE_WATER
 from sph.soil import SoilParams

@@ -22,7 +22,7 @@ from sph.coupling import CouplingParams
 from sph.coupling_scene import pore_water_porosity, saturated_soil
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
-from sph.scene import lattice_rectangle, wall_particles
+from sph.geometry import lattice_rectangle, wall_particles
 from sph.soil import SoilParams
 from sph.water import tait_density
 

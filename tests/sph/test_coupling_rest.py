@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from sph.coupling import CouplingParams
-from sph.coupling_scene import saturated_layer
+from sph_builders import saturated_layer
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_SOIL, PHASE_WATER
 from sph.soil import SoilParams
@@ -47,7 +47,7 @@ def test_saturated_layer_at_rest_for_two_seconds():
 
 def test_coupling_only_for_both_phases():
     sim, phase = _sim()
-    assert sim.coupling is not None and sim.soil is not None
+    assert sim.pass_names == ("walls", "soil", "coupling")
     p, dom, mat = saturated_layer(L, HS, HW, DX, SOIL, CP, c0=C0)
     with pytest.raises(ValueError, match="coupling"):
         Simulation(p, DX, WaterParams(c0=C0), Numerics(), None, dom, threads=1, soil=mat)

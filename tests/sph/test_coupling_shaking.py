@@ -18,7 +18,7 @@ import pytest
 from data_schemas.motion import HarmonicMotion
 from sph.boundaries import wall_motion
 from sph.coupling import CouplingParams
-from sph.coupling_scene import saturated_layer
+from sph_builders import saturated_layer
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_SOIL
 from sph.soil import SoilParams

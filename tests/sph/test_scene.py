@@ -11,7 +11,8 @@ from scipy.spatial import cKDTree
 from data_schemas.errors import InputError
 from data_schemas.scene import json_schema, load_scene
 from sph.particles import PHASE_BOUNDARY, PHASE_WATER
-from sph.scene import build, free_surface_height, lattice_polygon, points_in_polygon
+from sph.geometry import free_surface_height, lattice_polygon, points_in_polygon
+from sph.scene import build
 from sph.water import tait_pressure
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import sph.integrate as integrate
+import sph.passes.water as water_pass
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_SOIL, PHASE_WATER, Particles
 from sph.soil import SoilParams, yield_function
-from sph.soil_scene import column_in_box as soil_column
+from sph_builders import column_in_box as soil_column
 
 G = 9.81
 
@@ -68,17 +68,17 @@ def test_soil_only_scene_runs_no_water_code(monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("water pass called in a soil-only scene")
 
-    monkeypatch.setattr(integrate, "water_rates", boom)
+    monkeypatch.setattr(water_pass, "water_rates", boom)
     p, domain = soil_column(0.05, 0.05, 0.01, SAND)
     sim = Simulation(p, 0.01, WaterParams(), Numerics(), None, domain, soil=SAND)
     sim.advance_to(1e-3)
-    assert sim.steps > 0
+    assert sim.steps > 0 and sim.pass_names == ("walls", "soil")
 
 
-def test_water_scene_builds_no_soil_scheme(make_water_box):
+def test_water_scene_builds_no_soil_pass(make_water_box):
     p, domain = make_water_box(0.2, 0.2, 0.1, 0.1, 0.01)
     sim = Simulation(p, 0.01, WaterParams(c0=20.0), Numerics(), None, domain)
-    assert sim.soil is None
+    assert sim.pass_names == ("walls", "water")
     assert "sxx" not in sim.state()
 
 

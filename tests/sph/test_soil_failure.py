@@ -9,7 +9,7 @@ import pytest
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_SOIL
 from sph.soil import SoilParams, yield_function
-from sph.soil_scene import column_in_box as soil_column
+from sph_builders import column_in_box as soil_column
 
 G = 9.81
 TAYLOR_NS = 3.83  # stability number of a vertical cut in a purely cohesive (phi = 0) soil: H_c = 3.83 c / gamma

@@ -8,17 +8,16 @@ import pandas as pd
 import pytest
 
 from sph.soil import SoilParams, geostatic_stress, surface_height
-from sph.soil_model import (
-    artificial_stress,
-    artificial_stress_tensors,
+from sph.soil_models.drucker_prager import (
     drucker_prager_constants,
     invariants,
     project_to_yield,
     return_to_yield,
-    elastic_stress_rate,
     stress_rate,
     yield_function,
 )
+from sph.soil_models.hooke import elastic_stress_rate
+from sph.soil_pass import artificial_stress, artificial_stress_tensors
 
 RNG = np.random.default_rng(7)
 

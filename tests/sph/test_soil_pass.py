@@ -8,9 +8,10 @@ from sph.kernels import kernel_f, kernel_id, kernel_w, norm
 from sph.neighbours import Grid, sort_by_cell
 from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
 from sph.soil import SoilParams
-from sph.soil_model import artificial_stress, elastic_stress_rate
-from sph.soil_pass import (SLIP_SPEED, artificial_stress_pass, default_n, pack_params, soil_rates,
-                           soil_verlet_update)
+from sph.soil_models import drucker_prager
+from sph.soil_models.hooke import elastic_stress_rate
+from sph.soil_pass import (SLIP_SPEED, artificial_stress, artificial_stress_pass, default_n, pack_params,
+                           rows_verlet_update, soil_rates)
 
 DX = 0.01
 H = 1.3 * DX
@@ -123,7 +124,7 @@ def _reference(p, soil, kernel="cubic"):
                                 soil.shear_modulus, soil.bulk_modulus)  # trial rate: plasticity is the return
         for k, v in zip(("dsxx", "dszz", "dsxz", "dsyy"), d):
             out[k][i] = v
-    assert prm.shape == (17,)
+    assert prm.shape == (12,)
     return out
 
 
@@ -138,9 +139,11 @@ def _run_pass(p, soil, kernel="cubic"):
     rows = np.array([p.row(k) for k in ("sxx", "szz", "sxz", "syy")], dtype=np.int64)
     artificial_stress_pass(p.data, p.phase, rows, soil.art_stress_eps, rart)
     out = [np.zeros(n) for _ in range(3)]
-    dsig = np.zeros((4, n))
+    grad, dsig = np.zeros((4, n)), np.zeros((4, n))
     amax2, vmax2, _ = soil_rates(p.data, p.phase, cell, cell_start, grid.ncx, grid.ncz, 3, kid, H,
-                                 norm(kernel, H) / H**2, rows, rart, pack_params(soil, kid, H, DX, G), *out, dsig)
+                                 norm(kernel, H) / H**2, rows, rart, pack_params(soil, kid, H, DX, G), *out, grad)
+    model = soil.constitutive  # the trial stress rate is the constitutive model's, from the pass's velocity gradient
+    model.trial_rate(p.data, p.phase, rows, grad, model.pack(soil), dsig)
     out = out + list(dsig)
     soil_i = p.phase == PHASE_SOIL
     assert amax2 == pytest.approx(np.max(out[0][soil_i] ** 2 + out[1][soil_i] ** 2))
@@ -238,8 +241,9 @@ def test_fast_shear_holds_the_yield_strength_through_the_verlet_update():
         d = _run_pass(p, soil)
         rate = np.array([d[k][centre] for k in ("dsxx", "dszz", "dsxz", "dsyy")])[:, None]
         f = np.concatenate([np.zeros((9, 1)), sig[:, None], prev[:, None]])  # one particle: core rows, stress, previous
-        soil_verlet_update(f, np.array([PHASE_SOIL], dtype=np.int8), np.arange(9, 13), np.arange(13, 17), rate,
-                           dt, 2 * dt, n % 40 == 0, alpha, kc, 0.0)
+        one = np.array([PHASE_SOIL], dtype=np.int8)
+        rows_verlet_update(f, one, np.arange(9, 13), np.arange(13, 17), rate, dt, 2 * dt, n % 40 == 0)
+        drucker_prager.correct(f, one, np.arange(9, 13), drucker_prager.pack(soil))
         sig, prev = f[9:13, 0].copy(), f[13:, 0].copy()
         hist.append(sig[2])
     strength = -alpha * (sig[0] + sig[1] + sig[3])

@@ -10,7 +10,7 @@ import pytest
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_SOIL
 from sph.soil import SoilParams
-from sph.soil_scene import column_in_box
+from sph_builders import column_in_box
 
 G = 9.81
 

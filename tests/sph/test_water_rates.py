@@ -81,10 +81,13 @@ def test_fused_pass_matches_reference(make_water_box, kernel, tight):
 
 
 def test_kernels_give_the_same_answers_without_jit():
-    # The jitted kernels read as plain Python too (NUMBA_DISABLE_JIT=1): same reference checks pass.
+    # The jitted kernels read as plain Python too (NUMBA_DISABLE_JIT=1): the water, soil and coupled passes'
+    # reference checks pass.
     here = Path(__file__).resolve().parent
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
                           f"{here / 'test_water_rates.py'}::test_fused_pass_matches_reference",
+                          f"{here / 'test_soil_pass.py'}::test_pass_matches_reference",
+                          f"{here / 'test_coupling_rates.py'}::test_coupled_pass_matches_reference",
                           str(here / "test_neighbours.py")], env=env, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]

@@ -1,9 +1,10 @@
-"""Drucker–Prager elastic–perfectly-plastic soil, per particle (paper Eqs. 12–21, after Bui et al. 2008).
+"""Drucker–Prager elastic–perfectly-plastic soil (paper Eqs. 12–21, after Bui et al. 2008): the default model.
 
 Plane strain with the out-of-plane stress σ_yy kept. Tension positive (contract §4). The stress of
 one particle is four scalars (sxx, szz, sxz, syy); the strain rate three (exx, ezz, exz; ε̇_yy = 0)
-and the spin one (wxz = ½(∂vx/∂z − ∂vz/∂x)). Every kernel here is scalar-in, scalar-out so the pair
-pass can call it inline; the ``*_all`` kernels loop over plain float64 arrays with ``prange``.
+and the spin one (wxz = ½(∂vx/∂z − ∂vz/∂x)). The elastic trial rate is ``sph.soil_models.hooke``'s;
+the plastic part is the backward-Euler return ``return_to_yield`` after every (half) step. The
+scalar kernels are scalar-in, scalar-out; the ``*_all`` kernels loop over float64 arrays with ``prange``.
 """
 from __future__ import annotations
 
@@ -13,6 +14,9 @@ import numba
 import numpy as np
 
 from sph._jit import njit
+from sph.particles import PHASE_SOIL
+from sph.soil_models import SoilModel, register
+from sph.soil_models.hooke import elastic_stress_rate, elastic_trial_rate
 
 # Relative slack of "on the yield surface" when deciding whether the plastic term of Eq. 21 applies:
 # after the return mapping f is zero to rounding (~1e-16 of the strength), so 1e-9 is generous.
@@ -95,26 +99,6 @@ def return_to_yield(sxx, szz, sxz, syy, alpha, kc, dil):
 
 
 @njit
-def elastic_stress_rate(sxx, szz, sxz, syy, exx, ezz, exz, wxz, shear_mod, bulk_mod):
-    """Trial dσ/dt: Jaumann spin terms + plane-strain Hooke (Eq. 15), the elastic part of Eq. 21.
-
-    The engine integrates this and applies the plastic part with ``return_to_yield`` after every
-    (half) step: explicit, the plastic term of Eq. 21 relaxes the stress at the rate 2Gγ̇/√J₂, far
-    faster than 1/Δt in a shear band (Verlet/leapfrog is unstable for such a term), so it halved the
-    shear strength the soil held in fast shear (tests/sph/test_soil_pass.py, fast shear).
-    """
-    ev = exx + ezz
-    # Jaumann: σ^{αγ} ω^{βγ} + σ^{γβ} ω^{αγ} with ω^{xz} = wxz, ω^{zx} = -wxz
-    third = ev / 3.0
-    # elastic: 2G ė + K ε̇_kk δ  (ε̇_yy = 0, so ė_yy = -ε̇_kk/3)
-    dsxx = 2.0 * sxz * wxz + 2.0 * shear_mod * (exx - third) + bulk_mod * ev
-    dszz = -2.0 * sxz * wxz + 2.0 * shear_mod * (ezz - third) + bulk_mod * ev
-    dsxz = (szz - sxx) * wxz + 2.0 * shear_mod * exz
-    dsyy = -2.0 * shear_mod * third + bulk_mod * ev
-    return dsxx, dszz, dsxz, dsyy
-
-
-@njit
 def stress_rate(sxx, szz, sxz, syy, exx, ezz, exz, wxz, shear_mod, bulk_mod, alpha, kc, sinpsi):
     """Continuum dσ/dt of Eq. 21: elastic trial − non-associated plastic flow (Eqs. 18–20).
 
@@ -141,30 +125,6 @@ def stress_rate(sxx, szz, sxz, syy, exx, ezz, exz, wxz, shear_mod, bulk_mod, alp
     return dsxx, dszz, dsxz, dsyy
 
 
-@njit
-def artificial_stress(sxx, szz, sxz, rho, eps):
-    """Gray et al. (2001) artificial stress R (Eq. 23): −ε σ'_k/ρ² on tensile in-plane principal axes only.
-
-    Principal stresses of the x–z block, positive parts scaled, rotated back; returns (Rxx, Rzz, Rxz).
-    """
-    half_diff = 0.5 * (sxx - szz)
-    rad = math.sqrt(half_diff * half_diff + sxz * sxz)
-    mean = 0.5 * (sxx + szz)
-    s1 = mean + rad
-    s2 = mean - rad
-    inv = -eps / (rho * rho)
-    r1 = inv * s1 if s1 > 0.0 else 0.0
-    r2 = inv * s2 if s2 > 0.0 else 0.0
-    if rad > 0.0:
-        c2 = half_diff / rad  # cos 2θ of the first principal axis
-        s2t = sxz / rad  # sin 2θ
-    else:
-        c2, s2t = 1.0, 0.0
-    cos_sq = 0.5 * (1.0 + c2)
-    sin_sq = 0.5 * (1.0 - c2)
-    return cos_sq * r1 + sin_sq * r2, sin_sq * r1 + cos_sq * r2, 0.5 * s2t * (r1 - r2)
-
-
 @njit(parallel=True)
 def _return_to_yield_all(sxx, szz, sxz, syy, alpha, kc, dil, idx):
     """In place: `return_to_yield` on the particles listed in idx."""
@@ -178,14 +138,6 @@ def _yield_values_all(sxx, szz, sxz, syy, alpha, kc, out):
     """f of Eq. 12 for every entry, into out."""
     for i in numba.prange(sxx.shape[0]):
         out[i] = yield_value(sxx[i], szz[i], sxz[i], syy[i], alpha, kc)
-
-
-@njit(parallel=True)
-def _artificial_stress_all(sxx, szz, sxz, rho, eps, idx, rxx, rzz, rxz):
-    """R tensors (Eq. 23) of the particles listed in idx, into rxx, rzz, rxz (others untouched)."""
-    for k in numba.prange(idx.shape[0]):
-        i = idx[k]
-        rxx[i], rzz[i], rxz[i] = artificial_stress(sxx[i], szz[i], sxz[i], rho[i], eps)
 
 
 def _flat(*arrays) -> tuple[tuple[int, ...], list[np.ndarray]]:
@@ -210,10 +162,60 @@ def project_to_yield(sxx, szz, sxz, syy, alpha: float, kc: float, dil: float = 0
     return tuple(a.reshape(shape) for a in flat)
 
 
-def artificial_stress_tensors(sxx, szz, sxz, rho, eps: float = 0.3) -> tuple[np.ndarray, ...]:
-    """R (Rxx, Rzz, Rxz) of Eq. 23 for arrays of stresses (Pa) and densities (kg m-3)."""
-    shape, flat = _flat(sxx, szz, sxz, rho)
-    n = flat[0].shape[0]
-    out = [np.zeros(n) for _ in range(3)]
-    _artificial_stress_all(*flat, float(eps), np.arange(n, dtype=np.int64), *out)
-    return tuple(a.reshape(shape) for a in out)
+# -- the plug-in: constants, kernels, checks and the at-rest stress of the engine's default soil ----------
+
+# packed constants: G and K first (``hooke.elastic_trial_rate``), then the return's α_φ, k_c and dilatancy term
+P_G, P_K, P_ALPHA, P_KC, P_DIL = range(5)
+
+
+def pack(soil) -> np.ndarray:
+    """(G, K, α_φ, k_c, 9 K sin ψ / G) of a ``sph.soil.SoilParams``: what the kernels read."""
+    alpha, kc = drucker_prager_constants(soil.friction_angle_deg, soil.cohesion_pa)
+    dil = 9.0 * soil.bulk_modulus * math.sin(math.radians(soil.dilatancy_angle_deg)) / soil.shear_modulus
+    return np.array([soil.shear_modulus, soil.bulk_modulus, alpha, kc, dil])
+
+
+@njit(parallel=True)
+def correct(f, phase, isig, prm):
+    """The backward-Euler return (``return_to_yield``) of every soil particle's integrated stress."""
+    alpha, kc, dil = prm[P_ALPHA], prm[P_KC], prm[P_DIL]
+    for i in numba.prange(phase.shape[0]):
+        if phase[i] != PHASE_SOIL:
+            continue
+        f[isig[0], i], f[isig[1], i], f[isig[2], i], f[isig[3], i] = return_to_yield(
+            f[isig[0], i], f[isig[1], i], f[isig[2], i], f[isig[3], i], alpha, kc, dil)
+
+
+def check(soil) -> None:
+    """Strength and dilatancy the return can take: friction or cohesion, ψ ≤ φ, ψ ≥ ``min_dilatancy_angle_deg``."""
+    if soil.friction_angle_deg == 0 and soil.cohesion_pa == 0:
+        raise ValueError("a soil needs friction or cohesion (friction angle and cohesion are both 0)")
+    if soil.dilatancy_angle_deg > soil.friction_angle_deg:
+        raise ValueError(f"dilatancy angle {soil.dilatancy_angle_deg} exceeds the friction angle "
+                         f"{soil.friction_angle_deg}")
+    psi_min = min_dilatancy_angle_deg(soil.friction_angle_deg, soil.poisson_ratio)
+    if soil.dilatancy_angle_deg < psi_min:
+        raise ValueError(f"dilatancy angle {soil.dilatancy_angle_deg} is too contractive for friction angle "
+                         f"{soil.friction_angle_deg} and Poisson ratio {soil.poisson_ratio}: at least "
+                         f"{psi_min:.2f} degrees (sph.soil_models.drucker_prager.min_dilatancy_angle_deg)")
+
+
+def initial_stress(depth, soil, gravity: float = 9.81) -> tuple[np.ndarray, ...]:
+    """Geostatic stress that is admissible: σ_v = −ρ g depth always (vertical equilibrium), K0 raised where the
+    plane-strain cone (Eq. 13) needs it (φ above about 36° with Jaky's K0) to keep f ≤ 0.
+
+    With σ = (K σ_v, σ_v, K σ_v), f ≤ 0 needs K ≥ (1/√3 − α − k_c/|σ_v|)/(1/√3 + 2α).
+    """
+    alpha, kc = drucker_prager_constants(soil.friction_angle_deg, soil.cohesion_pa)
+    sv = soil.density * gravity * np.maximum(np.asarray(depth, dtype=np.float64), 0.0)
+    r3 = 1.0 / math.sqrt(3.0)
+    ratio = np.divide(kc, sv, out=np.full(sv.shape, np.inf), where=sv > 0)  # k_c/|σ_v|, ∞ at the surface
+    k = np.maximum(soil.k0_value, (r3 - alpha - ratio) / (r3 + 2.0 * alpha))
+    szz = -sv
+    sxx = k * szz
+    return project_to_yield(sxx, szz, np.zeros_like(szz), sxx.copy(), alpha, kc)
+
+
+MODEL = register(SoilModel(
+    name="drucker_prager", summary="Drucker–Prager elastic–perfectly-plastic, non-associated (Eqs. 12–21)",
+    trial_rate=elastic_trial_rate, correct=correct, pack=pack, initial_stress=initial_stress, check=check))
