@@ -7,16 +7,19 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from labtools.signal import as_floats
-from sph._jit import njit
 
+# the kernels' fastmath flags (those they were always built with: results stay bit for bit the same);
+# no "nnan"/"ninf", so NaN and inf keep their IEEE meaning and isfinite checks are not optimised away
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 DEFAULT_HYSTERESIS = 0.02  # fraction of the full range of the splitting signal
 METHODS = ("strain_reversal", "stress_zero")
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _reversals(x, h, out):
     """Indices of the turning points of x that it departs from by at least h; returns their count."""
     count = 0
@@ -57,7 +60,7 @@ def _reversals(x, h, out):
     return count
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _upward_zero_crossings(x, h, out):
     """Indices where x turns positive on its way from <= -h to >= +h; returns their count."""
     count = 0
@@ -114,7 +117,7 @@ def cycle_bounds(strain, stress=None, method: str = "strain_reversal", hysteresi
     return np.column_stack([marks[:-1], marks[1:]]) if len(marks) > 1 else np.zeros((0, 2), np.int64)
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _cumulative_work(s, e, out):
     """out[r, i] = sum over k <= i of (s[k] + s[k-1]) / 2 * (e[k] - e[k-1]), NaN increments skipped."""
     for r in range(s.shape[0]):

@@ -13,8 +13,9 @@ import numpy as np
 import scipy.signal
 from numba import prange
 
-from sph._jit import njit
-
+# the kernels' fastmath flags (those they were always built with: results stay bit for bit the same);
+# no "nnan"/"ninf", so NaN and inf keep their IEEE meaning and isfinite checks are not optimised away
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 DEFAULT_ORDER = 4
 
 
@@ -118,7 +119,7 @@ def _sections(sos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(np.vstack([sos, ident])), np.ascontiguousarray(np.vstack([zi, np.zeros((extra, 2))]))
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _sweep(x, u, sos, zi, s0, fx, fu, reverse):
     """Sections s0 .. s0+3 in one causal pass (transposed direct form II) over two 1-D records x and u
     at once (two independent recursions keep the floating-point units busy), in place, from the
@@ -168,7 +169,7 @@ def _sweep(x, u, sos, zi, s0, fx, fu, reverse):
         i += step
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _filtfilt_pair(x, u, padlen, sos, zi):
     """Forward and backward passes of all sections over the rows x and u, whose middles
     [padlen:-padlen] are the records: padded first by even (mirror) extension, which keeps the local
@@ -187,7 +188,7 @@ def _filtfilt_pair(x, u, padlen, sos, zi):
             _sweep(x, u, sos, zi, s0, fx, fu, reverse)
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _load_row(src, row, padlen, demean):
     """src into the middle of row, optionally less its mean."""
     n = src.shape[0]
@@ -200,7 +201,7 @@ def _load_row(src, row, padlen, demean):
         row[padlen + i] = src[i] - mean
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _cumtrapz_row(row, padlen, dt):
     """Running trapezoid integral of row's middle part, in place, zero at its first sample."""
     n = row.shape[0] - 2 * padlen
@@ -214,7 +215,7 @@ def _cumtrapz_row(row, padlen, dt):
         row[padlen + i] = acc
 
 
-@njit(parallel=True)
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def _emit(ext, padlen, g0, w, project, out):
     """ext's rows (channels g0, g0+1, ...) into out: copied to out's rows g0.., or with ``project``
     added as w[:, g0..] @ rows (out (m, samples)), in cache-sized blocks."""
@@ -235,7 +236,7 @@ def _emit(ext, padlen, g0, w, project, out):
                     out[j, i0:i1] += wjk * ext[k, padlen + i0:padlen + i1]
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _load_pair(x, rows, first, count, ext, k, padlen, demean):
     """Channels first+k and first+k+1 (the last one again past ``count``) of x's rows ``rows`` into
     ext rows k and k+1."""
@@ -243,7 +244,7 @@ def _load_pair(x, rows, first, count, ext, k, padlen, demean):
         _load_row(x[rows[first + min(j, count - 1)]], ext[j], padlen, demean)
 
 
-@njit(parallel=True)
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def _sosfiltfilt(x, sos, zi, padlen, out):
     """Zero-phase filtering of each row of x, as scipy's sosfiltfilt with padtype="even"."""
     nch = x.shape[0]
@@ -255,7 +256,7 @@ def _sosfiltfilt(x, sos, zi, padlen, out):
     _emit(ext[:nch], padlen, 0, np.empty((0, 0)), False, out)
 
 
-@njit(parallel=True)
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def _integrate(x, rows, sos, zi, sos_hp, zi_hp, padlen, dt, w_a, w_d, project, out_a, out_v, out_d, group):
     """Band-pass, integrate, high-pass, integrate, high-pass rows ``rows`` of x, ``group`` (even)
     channels at a time, two to a thread, one buffer row each (out_v empty: velocity not kept). With

@@ -10,17 +10,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import cv2
+import numba
 import numpy as np
 
 from data_schemas.errors import InputError
 from data_schemas.video import Video
-from sph._jit import njit
 
+# the kernels' fastmath flags (those they were always built with: results stay bit for bit the same);
+# no "nnan"/"ninf", so NaN and inf keep their IEEE meaning and isfinite checks are not optimised away
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 MIN_CONTRAST = 30.0  # grey levels between a marker's core and its surroundings
 SEARCH_PX = 25  # half-size of the first-frame search window around a declared marker pixel
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _dark_centroid(bgr, cx, cy, half, r_fit, min_contrast):
     """Sub-pixel centre of the dark blob near (cx, cy) in a BGR frame: (x, y, contrast) or NaNs if none."""
     h, w = bgr.shape[0], bgr.shape[1]

@@ -11,21 +11,24 @@ interpolation. After the first frame only a band around the predicted centreline
 from __future__ import annotations
 
 import cv2
+import numba
 import numpy as np
 from scipy.ndimage import median_filter
 
 from data_schemas.errors import InputError
 from data_schemas.video import Line
 from labtools.tracking import camera
-from sph._jit import njit
 
+# the kernels' fastmath flags (those they were always built with: results stay bit for bit the same);
+# no "nnan"/"ninf", so NaN and inf keep their IEEE meaning and isfinite checks are not optimised away
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 OPEN_PX = 5  # length (along the line) of the opening that removes specks of the line's colour
 EDGE_PX = 3  # pixels either side of a mask run that take part in the weighted centre (blur, chroma)
 MEDIAN_PX = 31  # rows of the running median a row's centre must stay close to (longer than a speck)
 SMOOTH_PX = 15  # rows of the local straight-line fit that averages texture noise along the line
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _runs(mask, pred, half_w, min_run):
     """Per row: the mask run [a, b) nearest pred[i] within half_w (a = b = -1 if none)."""
     n, m = mask.shape
@@ -58,7 +61,7 @@ def _runs(mask, pred, half_w, min_run):
     return ra, rb
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _centres(bgr, ra, rb, edge):
     """Coverage-weighted centre of each row's run (NaN where none): line and background colours from the runs."""
     n, m = bgr.shape[0], bgr.shape[1]
@@ -109,7 +112,7 @@ def _centres(bgr, ra, rb, edge):
     return centre
 
 
-@njit
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _local_linear(y, k):
     """Kernel of ``local_linear``: running sums of a least-squares straight line over a window of 2k+1."""
     n = len(y)
