@@ -33,7 +33,7 @@ def run(args) -> None:
 
     from data_schemas.scene import load_scene
     from pipelines.atomic import atomic_dir, check_target, write_dataset
-    from pipelines.cli import show_progress
+    from pipelines.progress import show_progress
     from pipelines.figures import lab_overview, particle_snapshots
     from pipelines.verbs.process import process
     from sph.run import run as run_scene

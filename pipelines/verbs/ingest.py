@@ -20,7 +20,7 @@ def add_arguments(p, out: str = "raw.nc") -> None:
 def run(args) -> None:
     from labtools.ingest import ingest
     from pipelines.atomic import check_target, write_dataset
-    from pipelines.cli import Stages, show_progress
+    from pipelines.progress import Stages, show_progress
 
     check_target(args.out)
     with Stages(show_progress(args), "ingest", 2) as stages:

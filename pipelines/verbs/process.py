@@ -36,10 +36,10 @@ def process(folder: str | Path, rate_hz: float | None = None, progress: bool = F
     """The processed Dataset of a recording folder: ingest → track → derive (one call from Python).
 
     ``options`` go to ``labtools.derive.derive`` (or ``derive_element``); None values are dropped;
-    ``stages`` is a caller's ``pipelines.cli.Stages`` bar to tick (else one of its own when ``progress``).
+    ``stages`` is a caller's ``pipelines.progress.Stages`` bar to tick (else one of its own when ``progress``).
     """
     from labtools.ingest import ingest
-    from pipelines.cli import Stages
+    from pipelines.progress import Stages
 
     options = {k: v for k, v in options.items() if v is not None}
     own = stages is None
@@ -88,7 +88,7 @@ def _frame_axis(raw, tracks):
 
 def run(args) -> None:
     from pipelines.atomic import check_target, write_dataset
-    from pipelines.cli import Stages, show_progress
+    from pipelines.progress import Stages, show_progress
 
     check_target(args.out)
     with Stages(show_progress(args), "process", 4) as stages:

@@ -26,7 +26,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from data_schemas.scene import load_scene
-    from pipelines.cli import show_progress
+    from pipelines.progress import show_progress
     from sph.integrate import Diverged
     from sph.run import checkpoint_path, partial_path, run as run_scene
     from sph.scene import build

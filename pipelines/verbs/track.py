@@ -32,7 +32,7 @@ def run(args) -> None:
     from data_schemas.recording import load_recording
     from labtools.tracking import track
     from pipelines.atomic import atomic_dir, check_target, write_dataset
-    from pipelines.cli import show_progress
+    from pipelines.progress import show_progress
 
     if args.overlay_every is not None and args.overlay_every < 1:
         raise InputError(f"--overlay-every: must be a positive whole number, got {args.overlay_every}")

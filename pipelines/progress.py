@@ -1,0 +1,41 @@
+"""Progress on stderr for the verbs: whether to show it, and a bar ticking once per finished stage."""
+from __future__ import annotations
+
+import sys
+
+
+def show_progress(args) -> bool:
+    """Progress bars are on unless ``--quiet`` or stderr is not a terminal (contract §1)."""
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
+class Stages:
+    """A stage bar on stderr (one tick per finished stage, e.g. ingest, derive, write) when ``progress``."""
+
+    def __init__(self, progress: bool, desc: str, total: int):
+        self.bar = None
+        if progress:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=desc, unit="stage", leave=False)
+
+    def __enter__(self):
+        return self
+
+    def done(self, name: str) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(name)
+            self.bar.update(1)
+
+    def skip(self) -> None:
+        """One stage fewer than planned (e.g. no video to track)."""
+        if self.bar is not None:
+            self.bar.total -= 1
+            self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+    def __exit__(self, *exc):
+        self.close()
