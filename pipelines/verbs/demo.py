@@ -33,9 +33,9 @@ def run(args) -> None:
 
     from data_schemas.scene import load_scene
     from pipelines.atomic import atomic_dir, check_target, write_dataset
-    from pipelines.progress import show_progress
     from pipelines.figures import lab_overview, particle_snapshots
-    from pipelines.verbs.process import process
+    from pipelines.lab import process
+    from pipelines.progress import show_progress
     from sph.run import run as run_scene
     from sph.scene import build
 
