@@ -16,6 +16,7 @@ import pandas as pd
 
 from data_schemas.errors import InputError
 from labtools.readers import csv, mat, tdms
+from labtools.readers.columns import require_columns
 
 
 class Reader(NamedTuple):
@@ -61,17 +62,6 @@ def read(path: str | Path, dtype=None, **opts) -> pd.DataFrame:
             return df.astype({c: dtype for c in df.columns if str(c).lower() != "time"})
     names = ", ".join(r.name for r in READERS)
     raise InputError(f"{path}: unknown data file format {path.suffix!r} (readers: {names})")
-
-
-def require_columns(df: pd.DataFrame, columns: list[str] | None, source: str | Path) -> None:
-    """Every requested column must be in the file: else one line listing what the file has."""
-    if not columns:
-        return
-    have = list(df.columns)
-    for col in columns:
-        if col not in have:
-            shown = ", ".join(repr(c) for c in have[:12]) + (", ..." if len(have) > 12 else "")
-            raise InputError(f"{source}: column {col!r} not found (the file has {shown})")
 
 
 __all__ = ["READERS", "Reader", "read", "register", "require_columns"]

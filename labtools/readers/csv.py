@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from data_schemas.errors import InputError
+from labtools.readers.columns import require_columns
 
 NAME = "csv"
 SUFFIXES = (".csv", ".tsv", ".txt", ".dat", ".asc")
@@ -95,8 +96,6 @@ def _separator(header: str) -> str:
 
 def read(path: Path, columns: list[str] | None = None, header_row: int | None = None) -> pd.DataFrame:
     """Read the file's columns (only ``columns`` when given) as float64."""
-    from labtools.readers import require_columns
-
     encoding = _encoding(path)
     idx, header = _header(path, encoding, header_row)
     sep = _separator(header)

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from data_schemas.errors import InputError
+from labtools.readers.columns import require_columns
 
 NAME = "mat"
 
@@ -18,8 +19,6 @@ def can_read(path: Path) -> bool:
 def read(path: Path, columns: list[str] | None = None) -> pd.DataFrame:
     """Vectors (n,), (n, 1) or (1, n) of one common length become float64 columns."""
     import scipy.io
-
-    from labtools.readers import require_columns
 
     try:
         raw = scipy.io.loadmat(path, squeeze_me=True)

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from data_schemas.errors import InputError
+from labtools.readers.columns import require_columns
 
 NAME = "tdms"
 
@@ -28,18 +29,17 @@ def read(path: Path, columns: list[str] | None = None, group: str | None = None,
         import nptdms
     except ImportError:
         raise InputError(f"install npTDMS (pip install 'liquefaction-lab[tdms]') to read {path.name}") from None
-    from labtools.readers import require_columns
 
     try:
         with nptdms.TdmsFile.open(path) as tdms:
-            return _read(tdms, path, columns, group, np.dtype(dtype), require_columns)
+            return _read(tdms, path, columns, group, np.dtype(dtype))
     except InputError:
         raise
     except Exception as exc:  # npTDMS raises assorted errors on a corrupt file
         raise InputError(f"{path}: not a readable TDMS file ({type(exc).__name__}: {exc})") from None
 
 
-def _read(tdms, path: Path, columns, group, dtype, require_columns) -> pd.DataFrame:
+def _read(tdms, path: Path, columns, group, dtype) -> pd.DataFrame:
     groups = tdms.groups()
     if group is not None:
         groups = [g for g in groups if g.name == group]
