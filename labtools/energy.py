@@ -21,15 +21,18 @@ METHODS = ("strain_reversal", "stress_zero")
 
 @numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _reversals(x, h, out):
-    """Indices of the turning points of x that it departs from by at least h; returns their count."""
+    """Indices of the turning points of x that it departs from by at least h; returns their count.
+
+    Samples are widened to float64 (``float``) as the compiled kernel does anyway, so the kernel
+    reads the same as plain Python (NumPy would keep a float32 record's arithmetic in float32)."""
     count = 0
     direction = 0
-    hi = x[0]
-    lo = x[0]
-    ext = x[0]
+    hi = float(x[0])
+    lo = hi
+    ext = hi
     ext_i = 0
     for i in range(1, x.shape[0]):
-        v = x[i]
+        v = float(x[i])
         if direction == 0:
             if v > hi:
                 hi = v
@@ -62,16 +65,18 @@ def _reversals(x, h, out):
 
 @numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _upward_zero_crossings(x, h, out):
-    """Indices where x turns positive on its way from <= -h to >= +h; returns their count."""
+    """Indices where x turns positive on its way from <= -h to >= +h; returns their count (samples
+    compared in float64, as in ``_reversals``)."""
     count = 0
     armed = False
     last_up = -1
     for i in range(1, x.shape[0]):
-        if x[i] <= -h:
+        v = float(x[i])
+        if v <= -h:
             armed = True
-        if x[i - 1] <= 0.0 < x[i]:
+        if float(x[i - 1]) <= 0.0 < v:
             last_up = i
-        if armed and x[i] >= h and last_up > 0:
+        if armed and v >= h and last_up > 0:
             out[count] = last_up
             count += 1
             armed = False
@@ -119,12 +124,15 @@ def cycle_bounds(strain, stress=None, method: str = "strain_reversal", hysteresi
 
 @numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _cumulative_work(s, e, out):
-    """out[r, i] = sum over k <= i of (s[k] + s[k-1]) / 2 * (e[k] - e[k-1]), NaN increments skipped."""
+    """out[r, i] = sum over k <= i of (s[k] + s[k-1]) / 2 * (e[k] - e[k-1]), NaN increments skipped.
+
+    Summed in float64: the pair sums and differences (float32 for a float32 record) are widened
+    explicitly, as the compiled kernel does anyway, so plain Python gives the same sum."""
     for r in range(s.shape[0]):
         acc = 0.0
         out[r, 0] = 0.0
         for i in range(1, s.shape[1]):
-            inc = 0.5 * (s[r, i] + s[r, i - 1]) * (e[r, i] - e[r, i - 1])
+            inc = 0.5 * float(s[r, i] + s[r, i - 1]) * float(e[r, i] - e[r, i - 1])
             if math.isfinite(inc):
                 acc += inc
             out[r, i] = acc

@@ -190,15 +190,16 @@ def _filtfilt_pair(x, u, padlen, sos, zi):
 
 @numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _load_row(src, row, padlen, demean):
-    """src into the middle of row, optionally less its mean."""
+    """src into the middle of row, optionally less its mean; in float64 (a float32 record's samples
+    widened explicitly, as the compiled kernel does anyway, so plain Python gives the same rows)."""
     n = src.shape[0]
     mean = 0.0
     if demean:
         for i in range(n):
-            mean += src[i]
+            mean += float(src[i])
         mean /= n
     for i in range(n):
-        row[padlen + i] = src[i] - mean
+        row[padlen + i] = float(src[i]) - mean
 
 
 @numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
