@@ -192,10 +192,7 @@ def intra_package_graph(package: str) -> dict[str, dict[str, int]]:
     return graph
 
 
-SPH_CYCLE = pytest.mark.xfail(strict=True, reason="sph scene modules import each other; removed by the engine composer (issue 10)")
-
-
-@pytest.mark.parametrize("package", [p if p != "sph" else pytest.param(p, marks=SPH_CYCLE) for p in PACKAGES])
+@pytest.mark.parametrize("package", PACKAGES)
 def test_no_import_cycle_inside_a_package(package):
     graph = intra_package_graph(package)
     assert graph, f"no modules found in {package}"
