@@ -9,8 +9,9 @@ Volumes: a water particle stands for V = m/(n ρ_w) of mixture (n its interpolat
 m/ρ_w of water; a soil particle for V = m/ρ̄_s of mixture and m/ρ_grain of grains; a wall
 particle for m/ρ of mixture. The soil's gravity is the buoyant g(1 − ρ_w0/ρ_grain) (see
 ``sph.coupling.soil_gravity``), so its pore-pressure term is the gradient of the excess p − ρ_w0 g·x.
-δ-SPH acts between free-water particles only: in the pores it would diffuse the excess pore pressure
-(D ≈ δ h c0, faster than consolidation) — the too-slow/too-fast dissipation this engine must avoid.
+δ-SPH acts between all water particles, less the linear part of the density field (``density_gradient``):
+plain δ-SPH in the pores would diffuse the excess pore pressure (D ≈ δ h c0, faster than consolidation) —
+the too-slow/too-fast dissipation this engine must avoid — and none leaves their grid-scale noise undamped.
 """
 from __future__ import annotations
 
@@ -192,11 +193,66 @@ def drag_relax(f, phase, cell, cell_start, ncx, ncz, kid, h, wnorm, iporo, cst, 
 
 
 @njit(parallel=True)
-def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, iporo, cst, ctot, dt_prev,
+def density_gradient(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, iporo, cst, dg):
+    """The linear part of the water density field that δ-SPH leaves alone, per water particle, into dg[0:2].
+
+    Pore water (porosity < PORE_LIMIT): the renormalised gradient ⟨∇ρ⟩ = M⁻¹ Σ_j V_j (ρ_j − ρ_i) ∇W,
+    M = Σ_j V_j ∇W ⊗ (x_j − x_i), over the pore-water neighbours (Antuono et al. 2010; δ-SPH pairs pore water
+    with pore water only, so the linear part is the pores' own, not bent by the free water at the soil surface): δ-SPH then damps the grid-scale
+    (checkerboard) pressure noise of the pores, which nothing else resists, but not a smooth excess pore
+    pressure, which the Laplacian of plain δ-SPH drains (D ≈ δ h c0, faster than consolidation).
+    Free water, or M ill-conditioned (a free surface): the hydrostatic ρ0 g/c0² of Fourtakas et al. (2019),
+    as the water pass.
+    """
+    inv_h = 1.0 / h
+    r2max = 4.0 * h * h
+    hyd = cst[C_RHO_W0] / (cst[C_C0] * cst[C_C0])
+    for i in prange(f.shape[1]):
+        dg[0, i] = hyd * cst[C_GX]
+        dg[1, i] = hyd * cst[C_GZ]
+        if phase[i] != PHASE_WATER or f[iporo, i] >= PORE_LIMIT:
+            continue
+        xi = f[IX, i]
+        zi = f[IZ, i]
+        rhoi = f[IRHO, i]
+        mxx = 0.0
+        mxz = 0.0
+        mzx = 0.0
+        mzz = 0.0
+        bx = 0.0
+        bz = 0.0
+        c = cell[i]
+        for dz in range(-1, 2):
+            s, e = row_range(c, dz, ncx, ncz, cell_start)
+            for j in range(s, e):
+                if phase[j] != PHASE_WATER or j == i or f[iporo, j] >= PORE_LIMIT:  # the pores' own field
+                    continue
+                xij = xi - f[IX, j]
+                zij = zi - f[IZ, j]
+                r2 = xij * xij + zij * zij
+                if r2 >= r2max:
+                    continue
+                w = _volume(f, phase, iporo, j) * fac * g_of_q(kid, math.sqrt(r2) * inv_h)  # V_j ∇W = x_ij w
+                mxx -= xij * w * xij
+                mxz -= xij * w * zij
+                mzx -= zij * w * xij
+                mzz -= zij * w * zij
+                drj = f[IRHO, j] - rhoi
+                bx += drj * xij * w
+                bz += drj * zij * w
+        det = mxx * mzz - mxz * mzx
+        if det > 0.25:  # a full support (M ≈ I); near a free surface keep the hydrostatic part
+            dg[0, i] = (mzz * bx - mxz * bz) / det
+            dg[1, i] = (mxx * bz - mzx * bx) / det
+
+
+@njit(parallel=True)
+def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, iporo, cst, ctot, dt_prev, dg,
                   ax, az, drho, adx, adz):
     """Rates of water and wall particles, and the coupling terms of soil particles (added to ax, az).
 
-    Water i: dρ_w/dt from the mixture volume flux (``storage_rate``, Eq. 32 form) plus δ-SPH; a =
+    Water i: dρ_w/dt from the mixture volume flux (``storage_rate``, Eq. 32 form) plus δ-SPH less the
+    linear part ``dg`` of the density field (``density_gradient``) between every pair of water particles; a =
     −(1/ρ_w) Σ_j V_j (p_i + p_j) ∇W (water and walls: n∇p per n ρ_w, Eq. 8 weighted by porosity),
     Morris viscosity, Monaghan's Π (Eq. 24) — the pair terms of ``sph.water.momentum_pair`` — gravity, and the drag estimate. Wall i: dρ/dt from the
     same flux. Soil i: −(1/ρ_grain) ∇(p − ρ_w0 g·x) (Eq. 22's (p_j − p_i) form over water and walls)
@@ -217,7 +273,6 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
     dhc = cst[C_DELTA] * h * c0
     gx = cst[C_GX]
     gz = cst[C_GZ]
-    gcorr = rho_w0 / (c0 * c0)
     inv_rho0 = 1.0 / rho_w0
     amax = np.zeros(n)
     vmax = np.zeros(n)
@@ -240,9 +295,6 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
         fz = 0.0
         dgx = 0.0  # drag estimate (force)
         dgz = 0.0
-        # δ-SPH only in free water: in the pores it would diffuse the excess pore pressure with D ≈ δ h c0,
-        # an artificial drainage faster than consolidation (c_v) for any usual permeability
-        dmask = 1.0 if ph_i == PHASE_WATER and f[iporo, i] >= PORE_LIMIT else 0.0
         c = cell[i]
         for dz in range(-1, 2):
             s, e = row_range(c, dz, ncx, ncz, cell_start)
@@ -296,8 +348,9 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
                                          inv, h, rhoi, rhoj, ci, cj, vmu, alpha, beta)
                 fx += pax
                 fz += paz
-                if ph == PHASE_WATER and f[iporo, j] >= PORE_LIMIT:  # free-water pairs only (conservative)
-                    sdiff += delta_pair(rhoi, rhoj, gcorr, gx, gz, xij, zij, r2, fr, inv, vj)
+                if ph == PHASE_WATER and (f[iporo, i] >= PORE_LIMIT) == (f[iporo, j] >= PORE_LIMIT):
+                    sdiff += delta_pair(rhoi, rhoj, 0.5 * (dg[0, i] + dg[0, j]), 0.5 * (dg[1, i] + dg[1, j]),
+                                        xij, zij, r2, fr, inv, vj)
         if ph_i == PHASE_BOUNDARY:
             drho[i] = storage_rate(rhoi, f[iporo, i], -flux)
             chk[i] = flux
@@ -308,7 +361,7 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
         else:
             axi = fx + gx + dgx / mi
             azi = fz + gz + dgz / mi
-            drho[i] = storage_rate(rhoi, f[iporo, i], -flux) + dmask * dhc * sdiff
+            drho[i] = storage_rate(rhoi, f[iporo, i], -flux) + dhc * sdiff
         adx[i] = dgx / mi
         adz[i] = dgz / mi
         ax[i] = axi

@@ -353,32 +353,3 @@ def soil_rates(f, phase, cell, cell_start, ncx, ncz, nchunk, kid, h, fac, isig, 
         part[ch, 1] = vmax2
         part[ch, 2] = chk
     return reduce_chunks(part, nchunk)
-
-
-@njit(parallel=True)
-def rows_verlet_update(f, phase, irows, iprev, rates, dt, dt2, euler):
-    """Rows ``irows`` of soil particles by Monaghan's Verlet (y^{n+1} = y^{n-1} + dt2 ẏ^n; Euler when ``euler``),
-    the schedule of velocity and density; ``iprev`` holds y^{n-1}."""
-    for i in prange(phase.shape[0]):
-        if phase[i] != PHASE_SOIL:
-            continue
-        for k in range(irows.shape[0]):
-            cur = f[irows[k], i]
-            new = cur + dt * rates[k, i] if euler else f[iprev[k], i] + dt2 * rates[k, i]
-            f[iprev[k], i] = cur
-            f[irows[k], i] = new
-
-
-@njit(parallel=True)
-def rows_symplectic_update(f, phase, irows, isave, rates, dt, corrector):
-    """Rows ``irows`` of soil particles, symplectic predictor (y^n saved in ``isave``, half step) or corrector
-    (y^n + dt ẏ^{n+½})."""
-    for i in prange(phase.shape[0]):
-        if phase[i] != PHASE_SOIL:
-            continue
-        for k in range(irows.shape[0]):
-            if corrector:
-                f[irows[k], i] = f[isave[k], i] + dt * rates[k, i]
-            else:
-                f[isave[k], i] = f[irows[k], i]
-                f[irows[k], i] += 0.5 * dt * rates[k, i]

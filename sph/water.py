@@ -72,9 +72,11 @@ def momentum_pair(pp, mj, volj, vr, dvx, dvz, ddx, ddz, r2, fr, inv, h, rhoi, rh
 
 
 @njit(inline="always")
-def delta_pair(rhoi, rhoj, gcorr, gx, gz, ddx, ddz, r2, fr, inv, volj):
-    """δ-SPH density diffusion of pair ij less its hydrostatic part (Fourtakas et al. 2019), per δ h c0."""
-    return 2.0 * (rhoi - rhoj - gcorr * (gx * ddx + gz * ddz)) * r2 * fr * inv * volj
+def delta_pair(rhoi, rhoj, dgx, dgz, ddx, ddz, r2, fr, inv, volj):
+    """δ-SPH density diffusion of pair ij, per δ h c0, less the linear part of the density field: (dgx, dgz) is
+    its gradient, the hydrostatic ρ0 g/c0² (Fourtakas et al. 2019) or the pair mean of a measured one (Antuono
+    et al. 2010), so a linear density field does not diffuse."""
+    return 2.0 * (rhoi - rhoj - (dgx * ddx + dgz * ddz)) * r2 * fr * inv * volj
 
 
 def viscous_dt(water, numerics, h: float) -> float:
@@ -145,7 +147,8 @@ def water_rates(f, phase, vol, pr, cell, cell_start, ncx, ncz, nchunk, kid, h, f
     sup2 = 4.0 * h * h
     eta2 = ETA2 * h * h
     dhc = delta * h * c0
-    gcorr = rho0 / (c0 * c0)
+    dgx = rho0 / (c0 * c0) * gx  # hydrostatic density gradient, taken out of δ-SPH
+    dgz = rho0 / (c0 * c0) * gz
     inv_rho0 = 1.0 / rho0
     part = np.zeros((nchunk, 3))
     wet = np.zeros(cell_start.size, dtype=np.int32)  # non-boundary particles per cell: dry walls skip the gather
@@ -238,7 +241,7 @@ def water_rates(f, phase, vol, pr, cell, cell_start, ncx, ncz, nchunk, kid, h, f
                 sax += pax
                 saz += paz
                 # δ-SPH between water particles, minus the hydrostatic density difference
-                sdiff += wmask[j] * delta_pair(rhoi, rhoj, gcorr, gx, gz, ddx, ddz, r2, fr, inv, volj)
+                sdiff += wmask[j] * delta_pair(rhoi, rhoj, dgx, dgz, ddx, ddz, r2, fr, inv, volj)
             axi = sax + gx
             azi = saz + gz
             ax[i] = axi

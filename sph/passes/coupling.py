@@ -10,7 +10,7 @@ import numpy as np
 
 from data_schemas.scene import COUPLING_VARIABLES
 from sph.coupling_pass import (C_ALPHA, C_BETA, C_C0, C_DELTA, C_GX, C_GZ, C_K0, C_MU, C_N0, C_RHO_G, C_RHO_W0,
-                               N_CONST, coupled_rates, drag_relax, drag_totals, porosity_pass)
+                               N_CONST, coupled_rates, density_gradient, drag_relax, drag_totals, porosity_pass)
 from sph.kernels import norm
 from sph.particles import PHASE_SOIL, PHASE_WATER
 from sph.passes.base import Pass
@@ -52,6 +52,7 @@ class CouplingPass(Pass):
         n = pt.n
         self.adx, self.adz = np.zeros(n), np.zeros(n)
         self.dv = np.zeros((2, n))
+        self.dg = np.zeros((2, n))
 
     def dt_limits(self):
         return ((self._dt_visc, "viscous"),)
@@ -66,9 +67,11 @@ class CouplingPass(Pass):
 
     def rates(self, sim) -> float:
         g, f = sim.grid, sim.f
+        density_gradient(f, sim.phase, sim.cell, sim.cell_start, g.ncx, g.ncz, sim.kid, sim.h, sim.fac, self.iporo,
+                         self.cst, self.dg)
         return coupled_rates(f, sim.phase, sim.cell, sim.cell_start, g.ncx, g.ncz, sim.kid, sim.h, sim.fac,
-                             self.wnorm, self.iporo, self.cst, f[self.ictot], sim.dt_prev, sim.ax, sim.az, sim.drho,
-                             self.adx, self.adz)[2]
+                             self.wnorm, self.iporo, self.cst, f[self.ictot], sim.dt_prev, self.dg, sim.ax, sim.az,
+                             sim.drho, self.adx, self.adz)[2]
 
     def after_advance(self, sim, dt, tau) -> None:
         """Porosity and pore pressure of the advanced state, drag sums, then the implicit drag over τ."""

@@ -7,8 +7,8 @@ from data_schemas.scene import STRESS_VARIABLES
 from sph.coupling import soil_gravity
 from sph.particles import IP, PHASE_SOIL
 from sph.passes.base import Pass
-from sph.soil_pass import (artificial_stress_pass, pack_params, rows_symplectic_update, rows_verlet_update,
-                           soil_rates)
+from sph.rows import rows_symplectic_update, rows_verlet_update
+from sph.soil_pass import artificial_stress_pass, pack_params, soil_rates
 
 
 class SoilPass(Pass):
@@ -60,9 +60,9 @@ class SoilPass(Pass):
         return chk + self.model.trial_rate(sim.f, sim.phase, self.isig, self.grad, self.mprm, self.dsig)
 
     def before_advance(self, sim, dt, dt2, euler) -> None:
-        rows_verlet_update(sim.f, sim.phase, self.isig, self.ihist, self.dsig, dt, dt2, euler)
+        rows_verlet_update(sim.f, sim.phase, PHASE_SOIL, self.isig, self.ihist, self.dsig, dt, dt2, euler)
         self.model.correct(sim.f, sim.phase, self.isig, self.mprm)
 
     def after_half(self, sim, dt, corrector) -> None:
-        rows_symplectic_update(sim.f, sim.phase, self.isig, self.ihist, self.dsig, dt, corrector)
+        rows_symplectic_update(sim.f, sim.phase, PHASE_SOIL, self.isig, self.ihist, self.dsig, dt, corrector)
         self.model.correct(sim.f, sim.phase, self.isig, self.mprm)

@@ -125,8 +125,11 @@ def reference_rates(x, z, vx, vz, rho, p, m, phase, por, ctot, h, kernel, wp: Wa
       gradient over mixture volumes), Monaghan's −Σ m_j Π_ij ∇_i W with Π of Eq. 24 (c_i = c0 (ρ_i/ρ0)³,
       c̄, ρ̄ the pair means, μ of Eq. 27: Π = 0 for receding pairs), Morris viscosity
       (2μ/ρ_i) Σ V_j r² F/(r² + η²) v_ij, full gravity, and the drag estimate below.
-    * δ-SPH (Fourtakas' hydrostatic correction, as the water pass) between free-water particles only (both
-      water with porosity >= 0.99): δ h c0 Σ 2 (ρ_i − ρ_j − ρ0/c0² g·x_ij) r² F/(r² + η²) V_j.
+    * δ-SPH between free-water particles (porosity >= 0.99) and between pore-water particles, not across the
+      soil surface: δ h c0 Σ 2 (ρ_i − ρ_j − ½(G_i + G_j)·x_ij) r² F/(r² + η²) V_j, G the linear part of the
+      density field: Fourtakas' hydrostatic ρ0 g/c0² in free water (as the water pass), in the pores the
+      renormalised gradient M⁻¹ Σ_j V_j (ρ_j − ρ_i) ∇W, M = Σ_j V_j ∇W ⊗ (x_j − x_i) over pore-water
+      neighbours (Antuono et al. 2010), the hydrostatic one where det M <= 0.25.
     * Soil: −(1/ρ_grain) ∇(p − ρ_w0 g·x) in Eq. 22's difference form over water and wall neighbours,
       −(1/ρ_grain) Σ V_j (u_j − u_i) ∇_i W with u = p − ρ_w0 g·x (−(1−n)∇p per ρ̄_s = (1−n)ρ_grain, its
       hydrostatic part carried by the soil pass's buoyant gravity), plus the drag estimate.
@@ -144,6 +147,17 @@ def reference_rates(x, z, vx, vz, rho, p, m, phase, por, ctot, h, kernel, wp: Wa
     vmix = np.where(water, m / (por * rho), m / rho)
     vflux = np.where(soil, m / cp.grain_density, m / rho)
     free = water & (por >= 0.99)
+    pore = water & ~free
+    grad = np.tile(wp.rho0 / wp.c0 ** 2 * np.asarray(g, dtype=float), (n_part, 1))
+    for i in np.flatnonzero(pore):
+        rx, rz = x[i] - x, z[i] - z
+        r2 = rx * rx + rz * rz
+        nb = pore & (r2 < 4 * h * h) & (r2 > 0)
+        f = kernel_f(np.sqrt(r2[nb]), h, kernel) * lgf
+        gw = np.stack([rx[nb] * f, rz[nb] * f], axis=1) * vmix[nb, None]  # V_j ∇_i W
+        mom = gw.T @ -np.stack([rx[nb], rz[nb]], axis=1)  # Σ V_j ∇W ⊗ (x_j − x_i)
+        if np.linalg.det(mom) > 0.25:
+            grad[i] = np.linalg.solve(mom, gw.T @ (rho[nb] - rho[i]))
     u = p - RHO_W0 * (g[0] * x + g[1] * z)  # excess pore pressure
     for i in range(n_part):
         rx, rz = x[i] - x, z[i] - z
@@ -182,10 +196,10 @@ def reference_rates(x, z, vx, vz, rho, p, m, phase, por, ctot, h, kernel, wp: Wa
         visc = 2 * wp.viscosity / rho[i] * vmix * r2 * f / (r2 + eta2)  # Morris
         ax[i] = np.sum((-pterm * rx * f + visc * dvx)[fl]) + g[0] + adx
         az[i] = np.sum((-pterm * rz * f + visc * dvz)[fl]) + g[1] + adz
-        if free[i]:
-            rho_h = wp.rho0 / wp.c0 ** 2 * (g[0] * rx + g[1] * rz)  # hydrostatic part ρ_i^H − ρ_j^H
-            psi = 2 * (rho[i] - rho - rho_h) * r2 * f / (r2 + eta2) * vmix
-            drho[i] += wp.delta * h * wp.c0 * np.sum(psi[nb & free])
+        if water[i]:
+            lin = 0.5 * ((grad[i, 0] + grad[:, 0]) * rx + (grad[i, 1] + grad[:, 1]) * rz)  # linear part ρ_i − ρ_j
+            psi = 2 * (rho[i] - rho - lin) * r2 * f / (r2 + eta2) * vmix
+            drho[i] += wp.delta * h * wp.c0 * np.sum(psi[nb & (free if free[i] else pore)])
     return ax, az, drho, cx, cz
 
 

@@ -10,8 +10,8 @@ from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
 from sph.soil import SoilParams
 from sph.soil_models import drucker_prager
 from sph.soil_models.hooke import elastic_stress_rate
-from sph.soil_pass import (SLIP_SPEED, artificial_stress, artificial_stress_pass, default_n, pack_params,
-                           rows_verlet_update, soil_rates)
+from sph.rows import rows_verlet_update
+from sph.soil_pass import SLIP_SPEED, artificial_stress, artificial_stress_pass, default_n, pack_params, soil_rates
 
 DX = 0.01
 H = 1.3 * DX
@@ -242,7 +242,7 @@ def test_fast_shear_holds_the_yield_strength_through_the_verlet_update():
         rate = np.array([d[k][centre] for k in ("dsxx", "dszz", "dsxz", "dsyy")])[:, None]
         f = np.concatenate([np.zeros((9, 1)), sig[:, None], prev[:, None]])  # one particle: core rows, stress, previous
         one = np.array([PHASE_SOIL], dtype=np.int8)
-        rows_verlet_update(f, one, np.arange(9, 13), np.arange(13, 17), rate, dt, 2 * dt, n % 40 == 0)
+        rows_verlet_update(f, one, PHASE_SOIL, np.arange(9, 13), np.arange(13, 17), rate, dt, 2 * dt, n % 40 == 0)
         drucker_prager.correct(f, one, np.arange(9, 13), drucker_prager.pack(soil))
         sig, prev = f[9:13, 0].copy(), f[13:, 0].copy()
         hist.append(sig[2])
