@@ -71,7 +71,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "szz": ("Pa", "effective stress zz (tension positive)"),
     "sxz": ("Pa", "effective stress xz"),
     "syy": ("Pa", "effective stress yy, out of plane (tension positive)"),
-    "porosity": ("1", "porosity"),
+    "porosity": ("1", "porosity (soil: pore fraction; water and walls: local water fraction, 1 in free water)"),
 }
 
 

@@ -3,6 +3,8 @@
 The writer holds the open file only, never a list of snapshots, so memory stays flat in their number.
 The file reads back with ``xarray.open_dataset``: ``phase(particle)``, ``x, z, vx, vz, rho, p``
 (and soil variables) on ``(time, particle)``, CF attributes from ``data_schemas.variables``.
+Effective stresses are NaN off the soil; porosity is written at every particle of a saturated scene
+(soil: its pore fraction; water and walls: the local water fraction, 1 in free water).
 """
 from __future__ import annotations
 
@@ -11,11 +13,9 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from data_schemas.scene import COUPLING_VARIABLES, STRESS_VARIABLES
+from data_schemas.scene import STRESS_VARIABLES
 from data_schemas.variables import attrs as cf_attrs
 from sph.particles import PHASE_SOIL
-
-SOIL_VARIABLES = STRESS_VARIABLES + COUPLING_VARIABLES  # NaN at particles that are not soil
 
 
 class SnapshotWriter:
@@ -62,7 +62,7 @@ class SnapshotWriter:
         self._nc["time"][k] = t
         for name in self.variables:
             values = np.asarray(state[name], dtype=np.float64)
-            if name in SOIL_VARIABLES:
+            if name in STRESS_VARIABLES:  # the skeleton's stress exists on soil particles only
                 values = np.where(self._not_soil, np.nan, values)
             self._nc[name][k, :] = values.astype(np.float32)
         self._nc.sync()

@@ -35,8 +35,9 @@ def test_writer_matches_contract_and_reads_with_xarray(tmp_path):
             assert {k: ds[name].attrs[k] for k in ("units", "long_name")} == attrs(name)
         np.testing.assert_allclose(ds["time"], [0.0, 0.1, 0.2])
         np.testing.assert_allclose(ds["z"].isel(time=2), np.arange(5) * 2 + 0.2, rtol=1e-6)
-        # soil variables are NaN on boundary and water particles, values on soil particles
+        # stresses are NaN on boundary and water particles, values on soil particles; porosity is everywhere
         assert np.all(np.isnan(ds["sxx"].values[:, :3])) and np.all(np.isfinite(ds["sxx"].values[:, 3:]))
+        np.testing.assert_allclose(ds["porosity"].values[2], _state(5, 0.2)["porosity"], rtol=1e-6)
         assert ds.attrs["steps"] == 42 and ds.attrs["dx"] == 0.01 and ds.attrs["scene"] == "name = 'x'"
         assert ds["time"].attrs["units"] == "s"
 

@@ -113,7 +113,8 @@ def test_pipeline_simulate_writes_porosity_and_pore_pressure(tmp_path, capsys):
         soil = ds["phase"].values == PHASE_SOIL
         n = ds["porosity"].values
         assert ds.sizes["time"] == 3 and soil.sum() == 160
-        assert np.all(np.isnan(n[:, ~soil])) and np.all(np.isfinite(n[:, soil]))
+        assert np.all(np.isfinite(n))  # porosity at every particle; the stresses on the soil only
+        assert np.all(np.isnan(ds["szz"].values[:, ~soil])) and np.all(np.isfinite(ds["szz"].values[:, soil]))
         assert np.max(np.abs(n[:, soil] - N0)) < 2e-3  # at rest: the skeleton keeps its volume
         p, z = ds["p"].values[:, soil], ds["z"].values[:, soil]
         szz = ds["szz"].values[-1, soil]
@@ -124,6 +125,30 @@ def test_pipeline_simulate_writes_porosity_and_pore_pressure(tmp_path, capsys):
     # effective stress still geostatic with γ' (2 % of γ' H_s at most with that engine)
     gamma = (1 - N0) * (1590.0 / 0.6 - RHO_W) * G
     assert np.max(np.abs(szz + gamma * (HS - z[0]))) < 0.05 * gamma * HS
+
+
+def test_free_water_porosity_is_written_as_one(tmp_path):
+    """sim.nc holds the porosity of water and wall particles too: 1 in free water (no grain within the
+    kernel's reach), n0 in the pores, between the two across the soil's surface."""
+    dx = 0.01
+    out = tmp_path / "sim.nc"
+    assert main(["simulate", str(LAYER), "--out", str(out), "--quiet", "--t-end", "0.01", "--snapshot-dt", "0.01",
+                 "--dx", str(dx), "--threads", "1"]) == 0
+    with xr.open_dataset(out) as ds:
+        phase, n, z = ds["phase"].values, ds["porosity"].values[-1], ds["z"].values[-1]
+        x = ds["x"].values[-1]
+    reach = 2 * 1.3 * dx  # support radius 2h of the default kernel (h = 1.3 dx)
+    water, walls = phase == PHASE_WATER, phase == PHASE_BOUNDARY
+    free = water & (z > HS + reach)
+    pores = water & (z < HS - reach) & (x > reach) & (x < 0.5 - reach)
+    assert free.sum() == 50 * 2 and pores.sum() > 500
+    np.testing.assert_array_equal(n[free], 1.0)
+    assert np.max(np.abs(n[pores] - N0)) < 5e-3
+    across = water & (np.abs(z - HS) < reach) & (x > reach) & (x < 0.5 - reach)  # rows across the soil's surface
+    rows = np.unique(np.round(z[across] / dx - 0.5))
+    mean = [n[across][np.round(z[across] / dx - 0.5) == r].mean() for r in rows]
+    assert np.all(np.diff(mean) > 0) and N0 - 5e-3 < mean[0] and mean[-1] <= 1.0
+    assert np.all(np.isfinite(n[walls])) and np.all((n[walls] > 0) & (n[walls] <= 1.0))
 
 
 def test_shaken_loose_layer_example_builds_a_contractive_shaken_soil():
