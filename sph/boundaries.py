@@ -108,28 +108,63 @@ class RecordWallMotion(WallMotion):
         return (((c3 * s + c2) * s + c1) * s + c0, (3.0 * c3 * s + 2.0 * c2) * s + c1, 6.0 * c3 * s + 2.0 * c2)
 
 
-def read_record(path: Path, column: str) -> RecordWallMotion:
-    """Read a CSV record ('time' in s, ``column`` in mm, '#' comments) → RecordWallMotion (metres)."""
+def _delimiter(path: Path) -> str:
+    """Tab when the header row (the first line that is not a '#' comment) has tabs and no commas, else comma."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.strip() and not line.lstrip().startswith("#"):
+                return "\t" if "\t" in line and "," not in line else ","
+    return ","
+
+
+def _finite_column(table, name: str, fault) -> np.ndarray:
+    """Column ``name`` of a table read as text, as float64; ``fault(why)`` for the first cell that is not a finite number."""
     import pandas as pd
 
+    values = pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=np.float64)
+    bad = ~np.isfinite(values)
+    if np.any(bad):
+        j = int(np.argmax(bad))
+        text = str(table[name].iloc[j]).strip()
+        raise fault(f"column {name!r}, data row {j + 1}: " + ("empty" if not text else f"{text!r} is not a finite number"))
+    return values
+
+
+def read_record(path: Path, column: str) -> RecordWallMotion:
+    """Read a CSV/TSV record ('time' in s, ``column`` in mm, '#' comments) → RecordWallMotion (metres).
+
+    Every failure is one ``InputError`` naming the ``[motion]`` key at fault and the file: ``file`` for
+    the file itself and its time column (missing, unreadable, not numbers, not increasing, under two
+    samples), ``column`` for the displacement column (missing, not numbers).
+    """
+    import pandas as pd
+
+    def fault(key: str):
+        return lambda why: InputError(f"[motion] {key}: {path}: {why}")
+
+    in_file, in_column = fault("file"), fault("column")
     if not path.is_file():
-        raise InputError(f"{path}: motion record file not found")
+        raise in_file("not found")
     try:
-        table = pd.read_csv(path, comment="#")
-    except Exception as exc:  # pandas raises several parser error types
-        raise InputError(f"{path}: cannot read motion record as CSV ({exc})") from None
-    for name in ("time", column):
-        if name not in table.columns:
-            raise InputError(f"{path}: column {name!r} not found (columns: {', '.join(map(str, table.columns))})")
-    try:
-        t = table["time"].to_numpy(dtype=np.float64)
-        d = table[column].to_numpy(dtype=np.float64) * 1e-3
-    except (TypeError, ValueError):
-        raise InputError(f"{path}: columns 'time' and {column!r} must be numbers") from None
-    try:
-        return RecordWallMotion(t, d)
-    except ValueError as exc:
-        raise InputError(f"{path}: column 'time'/{column!r}: {exc}") from None
+        table = pd.read_csv(path, comment="#", sep=_delimiter(path), skipinitialspace=True, dtype=str,
+                            keep_default_na=False)
+    except Exception as exc:  # OSError, or one of pandas' several parser errors
+        raise in_file(f"cannot read it as CSV ({exc})") from None
+    names = ", ".join(map(str, table.columns))
+    if "time" not in table.columns:
+        raise in_file(f"column 'time' not found (columns: {names})")
+    if column not in table.columns:
+        raise in_column(f"column {column!r} not found (columns: {names})")
+    t = _finite_column(table, "time", in_file)
+    d = _finite_column(table, column, in_column) * 1e-3
+    if len(t) < 2:
+        raise in_file(f"{len(t)} data row(s); a motion record needs at least two samples")
+    step = np.diff(t)
+    if np.any(step <= 0):
+        j = int(np.argmax(step <= 0))
+        raise in_file(f"column 'time' must increase strictly, but data row {j + 2} (t = {t[j + 1]:g} s) "
+                      f"follows t = {t[j]:g} s")
+    return RecordWallMotion(t, d)
 
 
 def wall_motion(model, base_dir: Path | str = ".") -> WallMotion:

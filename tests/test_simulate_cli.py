@@ -104,3 +104,36 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, capsys, monkeypat
     assert "resumed from a checkpoint" in capsys.readouterr().out
     with xr.open_dataset(out) as ds:
         assert ds.sizes["time"] == 6
+
+
+RECORD = '\n[motion]\nkind = "record"\nfile = "motion.csv"\ncolumn = "disp_mm"\n'
+
+
+@pytest.mark.parametrize(
+    "record, key, says",
+    [
+        (None, "file", "not found"),
+        ("", "file", "cannot read it as CSV (No columns to parse from file)"),
+        ("time,disp_mm\n0,0\n1,1,1\n", "file", "cannot read it as CSV (Error tokenizing data"),
+        ("t,disp_mm\n0,0\n1,1\n", "file", "column 'time' not found (columns: t, disp_mm)"),
+        ("time,x_mm\n0,0\n1,1\n", "column", "column 'disp_mm' not found (columns: time, x_mm)"),
+        ("time,disp_mm\n0,0\n0.5,abc\n1,1\n", "column", "column 'disp_mm', data row 2: 'abc' is not a finite number"),
+        ("time,disp_mm\n0,0\nhalf,1\n", "file", "column 'time', data row 2: 'half' is not a finite number"),
+        ("time,disp_mm\n0,0\n0.5,nan\n1,1\n", "column", "column 'disp_mm', data row 2: 'nan' is not a finite number"),
+        ("time,disp_mm\n0,0\n0.5,\n1,1\n", "column", "column 'disp_mm', data row 2: empty"),
+        ("time,disp_mm\n0,0\n1,1\n1,2\n", "file", "column 'time' must increase strictly, but data row 3 (t = 1 s) follows t = 1 s"),
+        ("# one sample\ntime,disp_mm\n0,0\n", "file", "1 data row(s); a motion record needs at least two samples"),
+    ],
+)
+def test_bad_motion_record_names_the_motion_key_and_the_file(tmp_path, capsys, record, key, says):
+    """Every failure of a [motion] record is one line naming [motion] file or column and the record's path."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(TINY.read_text() + RECORD)
+    if record is not None:
+        (tmp_path / "motion.csv").write_text(record)
+    out = tmp_path / "sim.nc"
+    assert main(["simulate", str(scene), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert f"{scene}: [motion] {key}: {tmp_path / 'motion.csv'}: {says}" in err, err
+    assert not out.exists() and not run_mod.partial_path(out).exists()

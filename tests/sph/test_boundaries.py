@@ -96,3 +96,10 @@ def test_wall_particles_follow_the_prescribed_motion(make_water_box, tmp_path, i
         assert s["z"][water].min() > 0.0
         d = motion.displacement(sim.t)
         assert s["x"][water].min() > d and s["x"][water].max() < 0.3 + d
+
+
+def test_record_reads_tab_separated_files_with_comments_and_padded_names(tmp_path):
+    """Data files are CSV or TSV (contract §2), '#' comment lines allowed; spaces after a separator are not part of a name."""
+    (tmp_path / "m.tsv").write_text("# logger export\ntime\t disp_mm\n0.0\t0.0\n0.5\t 2.0\n1.0\t0.0\n")
+    m = wall_motion(RecordMotion(kind="record", file="m.tsv", column="disp_mm"), tmp_path)
+    assert m.displacement(0.5) == pytest.approx(2e-3) and m.displacement(2.0) == 0.0
