@@ -1,12 +1,24 @@
-"""Progress on stderr for the verbs: whether to show it, and a bar ticking once per finished stage."""
+"""Progress on stderr for the verbs: which progress to show, and a bar ticking once per finished stage.
+
+Progress follows contract §1: a bar on a terminal, none with ``--quiet``; where stderr is not a
+terminal (a log file, a batch job) long runs print a plain line every few per cent instead.
+"""
 from __future__ import annotations
 
 import sys
 
 
+def progress_mode(args) -> str:
+    """How a long run reports on stderr: ``"bar"`` on a terminal, ``"lines"`` (``sph.run.Progress``) when stderr
+    is not one, ``"none"`` with ``--quiet``."""
+    if getattr(args, "quiet", False):
+        return "none"
+    return "bar" if sys.stderr.isatty() else "lines"
+
+
 def show_progress(args) -> bool:
-    """Progress bars are on unless ``--quiet`` or stderr is not a terminal (contract §1)."""
-    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+    """Progress bars (stages, video tracking) are on unless ``--quiet`` or stderr is not a terminal (contract §1)."""
+    return progress_mode(args) == "bar"
 
 
 class Stages:

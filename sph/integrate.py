@@ -537,8 +537,11 @@ class Simulation:
         self.tuner.record(time.perf_counter() - t_start)
         return dt
 
-    def advance_to(self, t_target: float) -> int:
-        """Step until t == t_target exactly (the last step shortened); returns the steps taken."""
+    def advance_to(self, t_target: float, on_step=None) -> int:
+        """Step until t == t_target exactly (the last step shortened); returns the steps taken.
+
+        ``on_step(sim)``, if given, is called after every step (the run loop's progress report).
+        """
         taken = 0
         while self.t < t_target:
             remaining = t_target - self.t
@@ -546,6 +549,8 @@ class Simulation:
             taken += 1
             if t_target - self.t <= 1e-12 * max(1.0, abs(t_target)):
                 self.t = float(t_target)
+            if on_step is not None:
+                on_step(self)
         return taken
 
     def state(self) -> dict[str, np.ndarray]:

@@ -10,7 +10,9 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -25,7 +27,10 @@ from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER
 from sph.scene import Setup, make_simulation
 from sph.vtk import snapshot_name, write_pvd, write_vtu
 
-__all__ = ["Diverged", "RunSummary", "run", "snapshot_times", "partial_path", "checkpoint_path"]
+__all__ = ["Diverged", "Progress", "RunSummary", "run", "snapshot_times", "partial_path", "checkpoint_path"]
+
+PROGRESS_MODES = ("bar", "lines", "none")
+LINE_EVERY_PERCENT = 5.0  # "lines" progress: one line each time the simulated time passes a multiple of this
 
 
 @dataclasses.dataclass
@@ -63,6 +68,60 @@ class RunSummary:
             f"({', '.join(f'{k} {v}' for k, v in sorted(self.dt_limit_counts.items()) if v)}). "
             f"{self.n_snapshots} snapshots in {self.out_path}."
         )
+
+
+class Progress:
+    """A run's progress on stderr, told the simulated time after every step (``step`` is the ``on_step`` hook).
+
+    ``"bar"``: a tqdm bar (for a terminal). ``"lines"``: a plain line at the start, each time the simulated
+    time passes a multiple of ``LINE_EVERY_PERCENT`` of the end time, and at the end, with the wall time
+    elapsed, the simulated time, the steps and an estimate of the time left (for logs and batch jobs,
+    where a bar's carriage returns are noise). ``"none"``: nothing. The caller chooses the mode
+    (``pipeline`` verbs: ``pipelines.progress.progress_mode``).
+    """
+
+    def __init__(self, mode: str, name: str, t_start: float, t_end: float, steps: int, wall0: float):
+        if mode not in PROGRESS_MODES:
+            raise ValueError(f"progress: one of {', '.join(PROGRESS_MODES)}, got {mode!r}")
+        self.mode, self.name, self.t_start, self.t_end, self.wall0 = mode, name, t_start, t_end, wall0
+        self.clock0, self.bar = time.perf_counter(), None  # the stepping starts now: the ETA's rate is timed from here
+        if mode == "bar":
+            self.bar = tqdm(total=float(t_end), initial=float(t_start), unit="s", desc=name, leave=False,
+                            bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}{postfix}]")
+        elif mode == "lines":
+            self.next_percent = 0.0
+            self.at(t_start, steps)
+
+    def step(self, sim) -> None:
+        self.at(sim.t, sim.steps)
+
+    def at(self, t: float, steps: int) -> None:
+        """The run has reached simulated time ``t`` after ``steps`` steps."""
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"{steps} steps", refresh=False)
+            self.bar.update(t - self.bar.n)
+        elif self.mode == "lines":
+            percent = 100.0 * t / self.t_end
+            if percent + 1e-9 >= self.next_percent:
+                self.next_percent = (math.floor(percent / LINE_EVERY_PERCENT + 1e-9) + 1) * LINE_EVERY_PERCENT
+                print(self.line(t, steps), file=sys.stderr, flush=True)
+
+    def line(self, t: float, steps: int) -> str:
+        """``name: 35% simulated (t = 0.35 of 1 s), 1234 steps, 00:12 elapsed, ETA 00:22``."""
+        now = time.perf_counter()
+        done = t - self.t_start
+        if t >= self.t_end:
+            eta = "done"
+        elif done > 0:
+            eta = "ETA " + tqdm.format_interval((now - self.clock0) / done * (self.t_end - t))
+        else:
+            eta = "ETA unknown"
+        return (f"{self.name}: {math.floor(100.0 * t / self.t_end + 1e-9)}% simulated (t = {t:.4g} of {self.t_end:g} s), "
+                f"{steps} steps, {tqdm.format_interval(now - self.wall0)} elapsed, {eta}")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def snapshot_times(t_end: float, snapshot_dt: float) -> np.ndarray:
@@ -117,9 +176,11 @@ def _counts(sim) -> dict[str, int]:
 
 
 def run(setup: Setup, out_path: str | Path, t_end: float | None = None, snapshot_dt: float | None = None,
-        threads: int | None = None, progress: bool = False, vtk_dir: str | Path | None = None,
+        threads: int | None = None, progress: str | bool = "none", vtk_dir: str | Path | None = None,
         checkpoint_every_s: float | None = None, resume: bool = False) -> RunSummary:
     """Run the scene to ``t_end`` writing a snapshot every ``snapshot_dt`` (both default to the scene's).
+
+    ``progress``: ``"bar"``, ``"lines"`` or ``"none"`` (``Progress``); True and False mean "bar" and "none".
 
     Raises ``sph.integrate.Diverged`` when the engine blows up: ``out_path`` is not written, the
     snapshots before the failure stay in ``partial_path(out_path)``.
@@ -170,21 +231,18 @@ def run(setup: Setup, out_path: str | Path, t_end: float | None = None, snapshot
         if vtk_dir is not None:
             write_vtu(vtk_dir / snapshot_name(stem, k), float(times[k]), phase, state, setup.output_variables)
 
-    bar = tqdm(total=float(t_end), unit="s", desc=setup.name, disable=not progress, leave=False,
-               bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}{postfix}]")
+    report = Progress({True: "bar", False: "none"}.get(progress, progress), setup.name, float(times[start - 1]),
+                      t_end, int(sim.steps), wall0)
     try:
         with writer:
             if not resume:
                 snapshot(0)
-            bar.update(float(times[start - 1]))
             last_ck = time.perf_counter()
             for k in range(start, len(times)):
                 t_step = time.perf_counter()
-                sim.advance_to(float(times[k]))
+                sim.advance_to(float(times[k]), on_step=report.step)
                 stepping_s += time.perf_counter() - t_step
                 snapshot(k)
-                bar.update(float(times[k] - times[k - 1]))
-                bar.set_postfix_str(f"{sim.steps} steps")
                 if k < len(times) - 1 and time.perf_counter() - last_ck >= every:
                     _save_checkpoint(ck_path, sim, fingerprint, k + 1, stepping_s,
                                      wall_before + time.perf_counter() - wall0)
@@ -199,7 +257,7 @@ def run(setup: Setup, out_path: str | Path, t_end: float | None = None, snapshot
         ck_path.unlink(missing_ok=True)
         raise
     finally:
-        bar.close()
+        report.close()
     if vtk_dir is not None:
         write_pvd(vtk_dir / f"{stem}.pvd", times, stem)
     os.replace(partial, out_path)

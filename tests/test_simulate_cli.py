@@ -55,7 +55,7 @@ def test_diverged_run_exits_1_without_sim_nc(tmp_path, capsys, monkeypatch):
     def exploding(setup, threads=None):
         sim = real(setup, threads)
 
-        def advance_to(t):
+        def advance_to(t, **kw):
             raise Diverged(f"NaN/inf in the water rates at t = {t:g} s, step 1")
 
         sim.advance_to = advance_to
@@ -87,11 +87,11 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, capsys, monkeypat
         sim = real(setup, threads)
         advance, calls = sim.advance_to, []
 
-        def advance_to(t):
+        def advance_to(t, **kw):
             calls.append(t)
             if len(calls) == 3:
                 raise KeyboardInterrupt
-            return advance(t)
+            return advance(t, **kw)
 
         sim.advance_to = advance_to
         return sim
@@ -137,3 +137,25 @@ def test_bad_motion_record_names_the_motion_key_and_the_file(tmp_path, capsys, r
     assert len(err.splitlines()) == 1, err
     assert f"{scene}: [motion] {key}: {tmp_path / 'motion.csv'}: {says}" in err, err
     assert not out.exists() and not run_mod.partial_path(out).exists()
+
+
+def test_progress_is_plain_lines_when_stderr_is_no_terminal_and_a_bar_on_one(tmp_path, capsys, monkeypatch):
+    """Not a terminal (capsys): a line at the start, every 5 % of the simulated time (between snapshots too) and
+    at the end; a terminal: the tqdm bar; --quiet: nothing."""
+    argv = ["simulate", str(TINY), "--out", str(tmp_path / "sim.nc"), "--t-end", "0.04", "--snapshot-dt", "0.04"]
+    assert main(argv) == 0
+    lines = capsys.readouterr().err.splitlines()
+    percent = [int(line.split("%")[0].removeprefix("tiny_dam: ")) for line in lines]
+    assert [p // 5 for p in percent] == list(range(21)) and percent[-1] == 100, lines  # the first step past each 5 %
+    steps = [int(line.split(", ")[1].split()[0]) for line in lines]
+    assert steps[0] == 0 and steps == sorted(steps) and steps[-1] > 20
+    assert all(" steps, " in line and " elapsed, " in line for line in lines)
+    assert "(t = 0 of 0.04 s)" in lines[0] and lines[0].endswith("ETA unknown")
+    assert "ETA " in lines[10] and "(t = 0.04 of 0.04 s)" in lines[-1] and lines[-1].endswith("done")
+
+    assert main(argv + ["--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "s simulated" in err and "\r" in err and "% simulated (t =" not in err, err

@@ -35,7 +35,7 @@ def run(args) -> None:
     from pipelines.atomic import atomic_dir, check_target, write_dataset
     from pipelines.figures import lab_overview, particle_snapshots
     from pipelines.lab import process
-    from pipelines.progress import show_progress
+    from pipelines.progress import progress_mode, show_progress
     from sph.run import run as run_scene
     from sph.scene import build
 
@@ -44,17 +44,17 @@ def run(args) -> None:
     check_target(args.out, folder=True)
     if args.threads is not None and args.threads < 1:
         raise InputError(f"--threads: must be at least 1, got {args.threads}")
-    progress = show_progress(args)
     with atomic_dir(args.out) as out:
         t0 = time.perf_counter()
-        processed = process(RECORDING, progress=progress)
+        processed = process(RECORDING, progress=show_progress(args))
         write_dataset(processed, out / "processed.nc")
         lab_overview(processed, out / "lab_overview.png")
         t_lab = time.perf_counter() - t0
         print(f"lab: processed {RECORDING.name} in {t_lab:.1f} s -> processed.nc, lab_overview.png")
 
         setup = build(load_scene(SCENE), SCENE.parent, dx=args.dx, scene_text=SCENE.read_text())
-        summary = run_scene(setup, out / "sim.nc", t_end=args.t_end, threads=args.threads, progress=progress)
+        summary = run_scene(setup, out / "sim.nc", t_end=args.t_end, threads=args.threads,
+                            progress=progress_mode(args))
         print(f"engine: {dataclasses.replace(summary, out_path=args.out / 'sim.nc').text()}")
         with xr.open_dataset(out / "sim.nc") as sim:
             t_last = float(sim["time"].values[-1])

@@ -26,7 +26,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from data_schemas.scene import load_scene
-    from pipelines.progress import show_progress
+    from pipelines.progress import progress_mode
     from sph.integrate import Diverged
     from sph.run import checkpoint_path, partial_path, run as run_scene
     from sph.scene import build
@@ -40,7 +40,7 @@ def run(args) -> int:
         raise InputError(f"{args.scene}: {exc}") from None
     try:
         summary = run_scene(setup, args.out, t_end=args.t_end, snapshot_dt=args.snapshot_dt,
-                            threads=args.threads, progress=show_progress(args), vtk_dir=args.vtk,
+                            threads=args.threads, progress=progress_mode(args), vtk_dir=args.vtk,
                             checkpoint_every_s=args.checkpoint_every, resume=args.resume)
     except Diverged as exc:
         print(f"pipeline simulate: error: the simulation diverged: {exc}. No {args.out} was written; "

@@ -82,11 +82,11 @@ def _failing_after(n_calls: int, exc: BaseException, monkeypatch):
         calls = {"n": 0}
         advance = sim.advance_to
 
-        def advance_to(t):
+        def advance_to(t, **kw):
             calls["n"] += 1
             if calls["n"] == n_calls:
                 raise exc
-            return advance(t)
+            return advance(t, **kw)
 
         sim.advance_to = advance_to
         return sim
