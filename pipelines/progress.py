@@ -1,4 +1,4 @@
-"""Progress on stderr for the verbs: which progress to show, and a bar ticking once per finished stage.
+"""Progress and notes on stderr for the verbs: which progress to show, a bar per finished stage, notes.
 
 Progress follows contract §1: a bar on a terminal, none with ``--quiet``; where stderr is not a
 terminal (a log file, a batch job) long runs print a plain line every few per cent instead.
@@ -19,6 +19,13 @@ def progress_mode(args) -> str:
 def show_progress(args) -> bool:
     """Progress bars (stages, video tracking) are on unless ``--quiet`` or stderr is not a terminal (contract §1)."""
     return progress_mode(args) == "bar"
+
+
+def print_notes(verb: str, source, notes) -> None:
+    """Notes about the input file ``source`` (e.g. ``sph.scene.fill_note``), one line each on stderr, whatever
+    ``--quiet`` says: they are about what the user wrote, not progress."""
+    for note in notes:
+        print(f"pipeline {verb}: note: {source}: {note}", file=sys.stderr)
 
 
 class Stages:

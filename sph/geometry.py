@@ -51,6 +51,19 @@ def body_lattice(body, dx: float) -> tuple[np.ndarray, np.ndarray]:
     return lattice_polygon(body.polygon, dx)
 
 
+def declared_extent(body) -> tuple[float, float, float, float]:
+    """(x0, z0, x1, z1) of one scene body: its rectangle, or the bounding box of its polygon."""
+    if body.rectangle is not None:
+        return tuple(float(v) for v in body.rectangle)
+    pts = np.asarray(body.polygon, dtype=np.float64)
+    return (*(float(v) for v in pts.min(axis=0)), *(float(v) for v in pts.max(axis=0)))
+
+
+def filled_extent(i: np.ndarray, k: np.ndarray, dx: float) -> tuple[float, float, float, float]:
+    """(x0, z0, x1, z1) the lattice cells (i, k) cover: their centres' bounding box widened by dx/2 each way."""
+    return float(i.min()) * dx, float(k.min()) * dx, float(i.max() + 1) * dx, float(k.max() + 1) * dx
+
+
 def free_surface_height(i: np.ndarray, k: np.ndarray, dx: float) -> np.ndarray:
     """Height H of the free surface above each lattice particle: the top of its contiguous column of water."""
     order = np.lexsort((-k, i))

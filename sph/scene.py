@@ -20,7 +20,7 @@ from data_schemas.scene import COUPLING_VARIABLES, PARTICLE_VARIABLES, STRESS_VA
 from sph.boundaries import WallMotion, wall_motion
 from sph.coupling import CouplingParams
 from sph.coupling_scene import pore_water_porosity, saturated_soil
-from sph.geometry import body_lattice, cells_in, free_surface_height, wall_particles
+from sph.geometry import body_lattice, cells_in, declared_extent, filled_extent, free_surface_height, wall_particles
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
 from sph.soil import SoilParams
@@ -46,10 +46,30 @@ class Setup:
     checkpoint_every_s: float = 600.0
     soil: SoilParams | None = None
     coupling: CouplingParams | None = None
+    notes: list[str] = dataclasses.field(default_factory=list)  # about the input, one line each (``fill_note``)
 
 
-def lattice_of_kind(scene: Scene, kind: str, dx: float) -> tuple[np.ndarray, np.ndarray]:
-    """Union of the lattice cells of every body of ``kind`` (overlapping bodies do not double particles)."""
+def fill_note(n: int, body, i: np.ndarray, k: np.ndarray, dx: float) -> str | None:
+    """One line saying what the dx lattice filled of ``[[bodies]] #n+1`` when it does not reach the body's
+    declared extent (rectangle, or the polygon's bounding box) on some side; None when it fills it exactly.
+
+    Particles stand for dx × dx cells centred inside the body, so an edge between lattice lines is
+    filled to the nearest one: the user should know the body they simulate is not the one they wrote.
+    """
+    declared, filled = declared_extent(body), filled_extent(i, k, dx)
+    if max(abs(a - b) for a, b in zip(declared, filled)) <= 1e-6 * dx:
+        return None
+
+    def extent(e):
+        return f"x {e[0]:.6g} to {e[2]:.6g} m, z {e[1]:.6g} to {e[3]:.6g} m"
+
+    return (f"[[bodies]] #{n + 1} {body.shape_key()}: filled {extent(filled)} of the declared {extent(declared)} "
+            f"(particle spacing dx = {dx:g} m)")
+
+
+def lattice_of_kind(scene: Scene, kind: str, dx: float, notes: dict[int, str]) -> tuple[np.ndarray, np.ndarray]:
+    """Union of the lattice cells of every body of ``kind`` (overlapping bodies do not double particles);
+    ``notes[n]`` gets the ``fill_note`` of each body n the lattice does not fill to its declared extent."""
     cells = [np.empty((0, 2), dtype=np.int64)]
     for n, body in enumerate(scene.bodies):
         if body.kind != kind:
@@ -57,6 +77,9 @@ def lattice_of_kind(scene: Scene, kind: str, dx: float) -> tuple[np.ndarray, np.
         i, k = body_lattice(body, dx)
         if len(i) == 0:
             raise InputError(f"[[bodies]] #{n + 1} {body.shape_key()}: no particle fits in it at dx = {dx:g} m")
+        note = fill_note(n, body, i, k, dx)
+        if note is not None:
+            notes[n] = note
         cells.append(np.stack([i, k], axis=1).astype(np.int64))
     ik = np.unique(np.concatenate(cells), axis=0)
     return ik[:, 0], ik[:, 1]
@@ -125,9 +148,10 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
     coupling = _coupling(soil_bodies, any(b.kind == "water" for b in scene.bodies), scene.water.density_kg_m3)
     if coupling is not None and numerics.integrator != "verlet":
         raise InputError("[numerics] integrator: saturated soil (the soil-water coupling) runs with 'verlet' only")
-    si, sk = lattice_of_kind(scene, "soil", dx)
+    notes: dict[int, str] = {}
+    si, sk = lattice_of_kind(scene, "soil", dx, notes)
 
-    i, k = lattice_of_kind(scene, "water", dx)
+    i, k = lattice_of_kind(scene, "water", dx, notes)
     if coupling is not None:  # pore water on the soil lattice (one water column with the free water above)
         ik = np.unique(np.concatenate([np.stack([i, k], 1), np.stack([si, sk], 1)]).astype(np.int64), axis=0)
         i, k = ik[:, 0], ik[:, 1]
@@ -193,6 +217,7 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
         t_end=t_end, snapshot_dt=snap, name=scene.name,
         scene_text=scene_text if scene_text is not None else scene.model_dump_json(),
         output_variables=variables, checkpoint_every_s=scene.run.checkpoint_every_s, soil=soil, coupling=coupling,
+        notes=[notes[n] for n in sorted(notes)],
     )
 
 

@@ -139,6 +139,18 @@ def test_bad_motion_record_names_the_motion_key_and_the_file(tmp_path, capsys, r
     assert not out.exists() and not run_mod.partial_path(out).exists()
 
 
+def test_a_body_the_lattice_cannot_fill_is_noted_once_even_when_quiet(tmp_path, capsys):
+    """The note is about the user's input, so --quiet (which silences progress) keeps it."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(TINY.read_text().replace("rectangle = [0.0, 0.0, 0.1, 0.2]", "rectangle = [0.0, 0.0, 0.115, 0.2]"))
+    out = tmp_path / "sim.nc"
+    assert main(["simulate", str(scene), "--out", str(out), "--quiet", "--t-end", "0.01", "--snapshot-dt", "0.01"]) == 0
+    assert capsys.readouterr().err == (
+        f"pipeline simulate: note: {scene}: [[bodies]] #1 rectangle: filled x 0 to 0.12 m, z 0 to 0.2 m of the "
+        "declared x 0 to 0.115 m, z 0 to 0.2 m (particle spacing dx = 0.02 m)\n")
+    assert out.is_file()
+
+
 def test_progress_is_plain_lines_when_stderr_is_no_terminal_and_a_bar_on_one(tmp_path, capsys, monkeypatch):
     """Not a terminal (capsys): a line at the start, every 5 % of the simulated time (between snapshots too) and
     at the end; a terminal: the tqdm bar; --quiet: nothing."""

@@ -35,7 +35,7 @@ def run(args) -> None:
     from pipelines.atomic import atomic_dir, check_target, write_dataset
     from pipelines.figures import lab_overview, particle_snapshots
     from pipelines.lab import process
-    from pipelines.progress import progress_mode, show_progress
+    from pipelines.progress import print_notes, progress_mode, show_progress
     from sph.run import run as run_scene
     from sph.scene import build
 
@@ -53,6 +53,7 @@ def run(args) -> None:
         print(f"lab: processed {RECORDING.name} in {t_lab:.1f} s -> processed.nc, lab_overview.png")
 
         setup = build(load_scene(SCENE), SCENE.parent, dx=args.dx, scene_text=SCENE.read_text())
+        print_notes(NAME, SCENE, setup.notes)
         summary = run_scene(setup, out / "sim.nc", t_end=args.t_end, threads=args.threads,
                             progress=progress_mode(args))
         print(f"engine: {dataclasses.replace(summary, out_path=args.out / 'sim.nc').text()}")

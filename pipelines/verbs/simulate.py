@@ -26,7 +26,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from data_schemas.scene import load_scene
-    from pipelines.progress import progress_mode
+    from pipelines.progress import print_notes, progress_mode
     from sph.integrate import Diverged
     from sph.run import checkpoint_path, partial_path, run as run_scene
     from sph.scene import build
@@ -38,6 +38,7 @@ def run(args) -> int:
         setup = build(scene, args.scene.parent, dx=args.dx, scene_text=args.scene.read_text())
     except InputError as exc:
         raise InputError(f"{args.scene}: {exc}") from None
+    print_notes(NAME, args.scene, setup.notes)
     try:
         summary = run_scene(setup, args.out, t_end=args.t_end, snapshot_dt=args.snapshot_dt,
                             threads=args.threads, progress=progress_mode(args), vtk_dir=args.vtk,

@@ -165,3 +165,22 @@ def test_body_smaller_than_the_lattice_is_an_error(tmp_path):
     f = _write(tmp_path, TINY.read_text().replace("rectangle = [0.0, 0.0, 0.1, 0.2]", "rectangle = [0.0, 0.0, 0.005, 0.005]"))
     with pytest.raises(InputError, match=r"\[\[bodies\]\] #1 rectangle: no particle fits in it at dx = 0.02 m"):
         build(load_scene(f), tmp_path)
+
+
+def test_bodies_the_lattice_cannot_fill_to_their_edges_get_one_note_each(tmp_path):
+    """A rectangle edge between lattice lines is filled to the nearest line, a polygon's sharp tip not at all:
+    ``Setup.notes`` says, per body, what was filled of what was declared; exact bodies get no note."""
+    text = TINY.read_text().replace("rectangle = [0.0, 0.0, 0.1, 0.2]", "rectangle = [0.0, 0.0, 0.205, 0.1]")
+    text += ('\n[[bodies]]\nkind = "water"\nrectangle = [0.22, 0.0, 0.3, 0.1]\n'  # exact at dx 0.01
+             '\n[[bodies]]\nkind = "water"\npolygon = [[0.0, 0.1], [0.1, 0.1], [0.0, 0.125]]\n')  # 1 : 4 wedge
+    scene = load_scene(_write(tmp_path, text))
+    notes = build(scene, tmp_path, dx=0.01).notes
+    assert notes == [
+        "[[bodies]] #1 rectangle: filled x 0 to 0.2 m, z 0 to 0.1 m of the declared x 0 to 0.205 m, z 0 to 0.1 m "
+        "(particle spacing dx = 0.01 m)",
+        "[[bodies]] #3 polygon: filled x 0 to 0.08 m, z 0.1 to 0.12 m of the declared x 0 to 0.1 m, z 0.1 to 0.125 m "
+        "(particle spacing dx = 0.01 m)",
+    ]
+    fine = build(scene, tmp_path, dx=0.005).notes  # 0.205 = 41 dx: only the wedge's tip is short
+    assert len(fine) == 1 and fine[0].startswith("[[bodies]] #3 polygon: filled x 0 to 0.09 m")
+    assert build(load_scene(TINY), tmp_path).notes == []
