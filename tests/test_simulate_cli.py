@@ -55,7 +55,7 @@ def test_diverged_run_exits_1_without_sim_nc(tmp_path, capsys, monkeypatch):
     def exploding(setup, threads=None):
         sim = real(setup, threads)
 
-        def advance_to(t):
+        def advance_to(t, **kw):
             raise Diverged(f"NaN/inf in the water rates at t = {t:g} s, step 1")
 
         sim.advance_to = advance_to
@@ -87,11 +87,11 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, capsys, monkeypat
         sim = real(setup, threads)
         advance, calls = sim.advance_to, []
 
-        def advance_to(t):
+        def advance_to(t, **kw):
             calls.append(t)
             if len(calls) == 3:
                 raise KeyboardInterrupt
-            return advance(t)
+            return advance(t, **kw)
 
         sim.advance_to = advance_to
         return sim
@@ -104,3 +104,70 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, capsys, monkeypat
     assert "resumed from a checkpoint" in capsys.readouterr().out
     with xr.open_dataset(out) as ds:
         assert ds.sizes["time"] == 6
+
+
+RECORD = '\n[motion]\nkind = "record"\nfile = "motion.csv"\ncolumn = "disp_mm"\n'
+
+
+@pytest.mark.parametrize(
+    "record, key, says",
+    [
+        (None, "file", "not found"),
+        ("", "file", "cannot read it as CSV (No columns to parse from file)"),
+        ("time,disp_mm\n0,0\n1,1,1\n", "file", "cannot read it as CSV (Error tokenizing data"),
+        ("t,disp_mm\n0,0\n1,1\n", "file", "column 'time' not found (columns: t, disp_mm)"),
+        ("time,x_mm\n0,0\n1,1\n", "column", "column 'disp_mm' not found (columns: time, x_mm)"),
+        ("time,disp_mm\n0,0\n0.5,abc\n1,1\n", "column", "column 'disp_mm', data row 2: 'abc' is not a finite number"),
+        ("time,disp_mm\n0,0\nhalf,1\n", "file", "column 'time', data row 2: 'half' is not a finite number"),
+        ("time,disp_mm\n0,0\n0.5,nan\n1,1\n", "column", "column 'disp_mm', data row 2: 'nan' is not a finite number"),
+        ("time,disp_mm\n0,0\n0.5,\n1,1\n", "column", "column 'disp_mm', data row 2: empty"),
+        ("time,disp_mm\n0,0\n1,1\n1,2\n", "file", "column 'time' must increase strictly, but data row 3 (t = 1 s) follows t = 1 s"),
+        ("# one sample\ntime,disp_mm\n0,0\n", "file", "1 data row(s); a motion record needs at least two samples"),
+    ],
+)
+def test_bad_motion_record_names_the_motion_key_and_the_file(tmp_path, capsys, record, key, says):
+    """Every failure of a [motion] record is one line naming [motion] file or column and the record's path."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(TINY.read_text() + RECORD)
+    if record is not None:
+        (tmp_path / "motion.csv").write_text(record)
+    out = tmp_path / "sim.nc"
+    assert main(["simulate", str(scene), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert f"{scene}: [motion] {key}: {tmp_path / 'motion.csv'}: {says}" in err, err
+    assert not out.exists() and not run_mod.partial_path(out).exists()
+
+
+def test_a_body_the_lattice_cannot_fill_is_noted_once_even_when_quiet(tmp_path, capsys):
+    """The note is about the user's input, so --quiet (which silences progress) keeps it."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(TINY.read_text().replace("rectangle = [0.0, 0.0, 0.1, 0.2]", "rectangle = [0.0, 0.0, 0.115, 0.2]"))
+    out = tmp_path / "sim.nc"
+    assert main(["simulate", str(scene), "--out", str(out), "--quiet", "--t-end", "0.01", "--snapshot-dt", "0.01"]) == 0
+    assert capsys.readouterr().err == (
+        f"pipeline simulate: note: {scene}: [[bodies]] #1 rectangle: filled x 0 to 0.12 m, z 0 to 0.2 m of the "
+        "declared x 0 to 0.115 m, z 0 to 0.2 m (particle spacing dx = 0.02 m)\n")
+    assert out.is_file()
+
+
+def test_progress_is_plain_lines_when_stderr_is_no_terminal_and_a_bar_on_one(tmp_path, capsys, monkeypatch):
+    """Not a terminal (capsys): a line at the start, every 5 % of the simulated time (between snapshots too) and
+    at the end; a terminal: the tqdm bar; --quiet: nothing."""
+    argv = ["simulate", str(TINY), "--out", str(tmp_path / "sim.nc"), "--t-end", "0.04", "--snapshot-dt", "0.04"]
+    assert main(argv) == 0
+    lines = capsys.readouterr().err.splitlines()
+    percent = [int(line.split("%")[0].removeprefix("tiny_dam: ")) for line in lines]
+    assert [p // 5 for p in percent] == list(range(21)) and percent[-1] == 100, lines  # the first step past each 5 %
+    steps = [int(line.split(", ")[1].split()[0]) for line in lines]
+    assert steps[0] == 0 and steps == sorted(steps) and steps[-1] > 20
+    assert all(" steps, " in line and " elapsed, " in line for line in lines)
+    assert "(t = 0 of 0.04 s)" in lines[0] and lines[0].endswith("ETA unknown")
+    assert "ETA " in lines[10] and "(t = 0.04 of 0.04 s)" in lines[-1] and lines[-1].endswith("done")
+
+    assert main(argv + ["--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "s simulated" in err and "\r" in err and "% simulated (t =" not in err, err
