@@ -1,4 +1,4 @@
-"""Models of an SPH scene TOML (``pipeline simulate SCENE.toml``): container, bodies, water, numerics, run.
+"""Models of an SPH scene TOML (``pipeline simulate SCENE.toml``): container, bodies, loads, water, numerics, run.
 
 Coordinates as in the contract: x along the shaking direction, z up, origin at the inside
 bottom-left corner of the container. ``None`` in an optional engine setting means "the engine's
@@ -84,6 +84,25 @@ class WaterBody(_Body):
     kind: Literal["water"]
 
 
+class InitialExcess(Strict):
+    """An excess pore pressure u at t = 0 in a saturated soil body, in 1-D equilibrium (``sph.consolidation``):
+    ``uniform`` (u = u0 at every depth) or ``terzaghi`` (Terzaghi's isochrone u/u0 at time factor ``tv`` of a
+    layer draining at its top over an impermeable floor, as from a load of u0 applied at Tv = 0)."""
+
+    u0_kpa: Positive
+    profile: Literal["uniform", "terzaghi"] = "uniform"
+    tv: Positive | None = None
+
+    @pydantic.model_validator(mode="after")
+    def _tv_for_terzaghi(self):
+        if self.profile == "terzaghi" and self.tv is None:
+            raise ValueError("profile = 'terzaghi' needs tv > 0 (the isochrone's time factor; the series does not "
+                             "converge at Tv = 0)")
+        if self.profile != "terzaghi" and self.tv is not None:
+            raise ValueError(f"tv is given but profile = {self.profile!r} (tv belongs to profile = 'terzaghi')")
+        return self
+
+
 class SoilBody(_Body):
     """Drucker–Prager elastic–perfectly-plastic soil (paper Eqs. 12–23), at geostatic rest at t = 0:
     σ_v = ρ g depth below the body's own top, σ_h = σ_yy = K0 σ_v (K0 = 1 − sin φ unless ``k0``).
@@ -97,7 +116,8 @@ class SoilBody(_Body):
     ``saturated = true``: the pores are full of water (``sph.coupling``, Bui & Fukagawa 2013), one water
     column with any water body above; ``density_kg_m3`` is then the DRY bulk density
     (1 − n) ρ_grain (what sand model tests prescribe), the grain density follows from ``porosity``,
-    the effective stress starts geostatic with γ′ and the pore pressure hydrostatic.
+    the effective stress starts geostatic with γ′ and the pore pressure hydrostatic, unless
+    ``[bodies.initial_excess]`` gives an excess pore pressure (then σ′_v = γ′ depth + load − u).
     """
 
     kind: Literal["soil"]
@@ -118,6 +138,14 @@ class SoilBody(_Body):
     saturated: bool = False
     porosity: Annotated[float, pydantic.Field(ge=0.05, le=0.95)] | None = None  # sph.coupling N_MIN, N_MAX
     permeability_m_s: Positive | None = None  # hydraulic conductivity k0 at the initial porosity (Darcy)
+    initial_excess: InitialExcess | None = None
+
+    @pydantic.field_validator("initial_excess")
+    @classmethod
+    def _excess_needs_pore_water(cls, value, info: pydantic.ValidationInfo):
+        if value is not None and not info.data.get("saturated", False):
+            raise ValueError("only on saturated soil bodies (saturated = true): dry soil has no pore pressure")
+        return value
 
     @pydantic.model_validator(mode="after")
     def _strength(self):
@@ -136,6 +164,24 @@ class SoilBody(_Body):
 
 
 Body = Annotated[Union[WaterBody, SoilBody], pydantic.Field(discriminator="kind")]
+
+
+class SurfaceLoad(Strict):
+    """A vertical surcharge on the soil surface over ``x_range_m`` (``sph.passes.load``): ``pressure_kpa`` from
+    ``start_s``, reached smoothly over ``ramp_s`` (0: at once). The soil surface carries it as it moves; a load
+    acting at t = 0 (start_s = ramp_s = 0) is part of the initial state (the soil starts at rest under it)."""
+
+    pressure_kpa: Positive
+    x_range_m: Annotated[list[float], pydantic.Field(min_length=2, max_length=2)]
+    start_s: NonNegative = 0.0
+    ramp_s: NonNegative = 0.0
+
+    @pydantic.field_validator("x_range_m")
+    @classmethod
+    def _ordered(cls, value: list[float]) -> list[float]:
+        if not value[1] > value[0]:
+            raise ValueError(f"{list(value)} needs x0 < x1")
+        return value
 
 
 class Water(Strict):
@@ -195,6 +241,7 @@ class Scene(Strict):
     container: Container
     resolution: Resolution
     bodies: Annotated[list[Body], pydantic.Field(min_length=1)]
+    loads: list[SurfaceLoad] = []
     water: Water = Water()
     numerics: Numerics = Numerics()
     motion: Motion = NoMotion(kind="none")
@@ -215,10 +262,25 @@ def _check_geometry(scene: Scene, source: str) -> None:
                 )
 
 
+def _check_loads(scene: Scene, source: str) -> None:
+    """Every load lies over the container's floor and has soil to act on."""
+    L = scene.container.length_m
+    tol = 1e-9 * L
+    for i, load in enumerate(scene.loads):
+        x0, x1 = load.x_range_m
+        if not (-tol <= x0 and x1 <= L + tol):
+            raise InputError(f"{source}: [[loads]] #{i + 1} x_range_m: [{x0:g}, {x1:g}] is outside the container "
+                             f"(0 <= x <= length_m = {L:g})")
+        if not any(b.kind == "soil" for b in scene.bodies):
+            raise InputError(f"{source}: [[loads]] #{i + 1}: a surface load acts on soil, and the scene has no "
+                             "soil body")
+
+
 def validate_scene(data: dict[str, Any], source: str) -> Scene:
-    """Validate a parsed scene (``source`` names it in errors): schema first, then geometry."""
+    """Validate a parsed scene (``source`` names it in errors): schema first, then geometry and loads."""
     scene = validate(Scene, data, source)
     _check_geometry(scene, source)
+    _check_loads(scene, source)
     return scene
 
 
