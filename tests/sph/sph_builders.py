@@ -1,4 +1,4 @@
-"""Engine test fixtures and analytic references: particle sets at rest built without a scene file, Terzaghi's isochrone.
+"""Engine test fixtures: particle sets at rest built without a scene file (Terzaghi's isochrone: ``sph.consolidation``).
 
 Shared by the tests and ``benchmarks/`` (which put this folder on sys.path).
 """
@@ -10,6 +10,7 @@ import numpy as np
 
 from data_schemas.scene import STRESS_VARIABLES
 from sph.coupling import CouplingParams
+from sph.consolidation import excess_profile, oedometric_stress, seepage_velocities
 from sph.coupling_scene import pore_water_porosity, saturated_soil
 from sph.geometry import lattice_rectangle, wall_particles
 from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
@@ -43,17 +44,15 @@ def column_in_box(width: float, height: float, dx: float, soil: SoilParams, box_
 def saturated_layer(length: float, soil_height: float, water_depth: float, dx: float, soil: SoilParams,
                     coupling: CouplingParams, rho0: float = 1000.0, c0: float = 55.0, gravity: float = 9.81,
                     box_height: float | None = None, layers: int = 3, h_factor: float = 1.3, kernel: str = "cubic",
-                    excess_pa=0.0):
+                    excess_pa: float = 0.0, excess_tv: float | None = None):
     """A saturated soil layer [0, length] x [0, soil_height] under still water up to ``water_depth``, at rest.
 
     Returns (particles, domain, soil material for the skeleton). Pore pressure hydrostatic, effective
-    stress geostatic with γ' = (1 − n0)(ρ_grain − ρ_w) g (``sph.soil.initial_stress``). ``excess_pa``
-    (Pa, a number or a function of the depth below the soil surface) is an excess pore pressure u in
-    1-D equilibrium, as during consolidation under a surface load: pore pressure + u in the soil,
-    effective stress relieved by u vertically and ν/(1−ν) u laterally (oedometric), so that the
-    drained end state is the geostatic one. A depth-dependent excess starts in steady 1-D seepage:
-    Darcy flux q = −(k0/γ_w) ∂u/∂z, skeleton velocity −q and water velocity q (1 − n0)/n0 (no net
-    volume flux through a horizontal plane above an impermeable floor), so nothing starts off balance.
+    stress geostatic with γ' = (1 − n0)(ρ_grain − ρ_w) g (``sph.soil.initial_stress``). ``excess_pa`` (Pa)
+    is an excess pore pressure u in 1-D equilibrium (``sph.consolidation``), uniform, or Terzaghi's
+    isochrone at ``excess_tv``: pore pressure + u in the soil and in the walls beside and under it,
+    effective stress relieved by u (oedometric, so the drained end state is the geostatic one), and a
+    depth-dependent u starts in steady 1-D seepage.
     """
     if not (0 < soil_height <= water_depth):
         raise ValueError("saturated_layer: need 0 < soil_height <= water_depth (the soil is under water)")
@@ -65,28 +64,22 @@ def saturated_layer(length: float, soil_height: float, water_depth: float, dx: f
     xw, zw = (i + 0.5) * dx, (k + 0.5) * dx
     xb, zb = wall_particles(length, box_height, dx, layers, closed_top=False)
 
+    def excess(z):  # (u, ∂u/∂depth) in the soil and under it, 0 above
+        profile = "uniform" if excess_tv is None else "terzaghi"
+        u, du = excess_profile(soil_height - z, soil_height, excess_pa, profile, excess_tv)
+        return u * (z < soil_height), du * (z < soil_height)
+
+    (u_s, du_s), (u_w, du_w), (u_b, _) = excess(zs), excess(zw), excess(zb)
     buoyant = dataclasses.replace(mat, density=coupling.buoyant_density(rho0))
-    sig = list(initial_stress(soil_height - zs, buoyant, gravity))
+    sig = oedometric_stress(initial_stress(soil_height - zs, buoyant, gravity), -u_s, soil.poisson_ratio)
     in_soil = zw < soil_height
-    u_s, u_w = (np.broadcast_to(np.asarray(excess_pa(soil_height - zz) if callable(excess_pa) else excess_pa,
-                                           dtype=np.float64), zz.shape) for zz in (zs, zw))
-    p_w = rho0 * gravity * (water_depth - zw) + u_w * in_soil
-    lateral = soil.poisson_ratio / (1.0 - soil.poisson_ratio) * u_s
-    sig = [sig[0] + lateral, sig[1] + u_s, sig[2], sig[3] + lateral]
-    rho_w = tait_density(p_w, rho0, c0)
-    u_b = excess_pa(soil_height - zb) if callable(excess_pa) else np.full(zb.shape, float(excess_pa))
-    p_b = rho0 * gravity * np.clip(water_depth - zb, 0.0, None) + np.where(zb < soil_height, u_b, 0.0)
-    rho_b = tait_density(p_b, rho0, c0)
+    rho_w = tait_density(rho0 * gravity * (water_depth - zw) + u_w, rho0, c0)
+    rho_b = tait_density(rho0 * gravity * np.clip(water_depth - zb, 0.0, None) + u_b, rho0, c0)
     ms = np.full(xs.size, mat.density * dx * dx)
     n_w = pore_water_porosity(xw, zw, in_soil, xs, zs, ms, dx, h_factor * dx, kernel, coupling)
     mw = n_w * rho_w * dx * dx
-    vz_s, vz_w = np.zeros(xs.size), np.zeros(xw.size)
-    if callable(excess_pa):
-        eps = 1e-4 * dx  # ∂u/∂z = −∂u/∂depth, by a central difference of the given profile
-        q = lambda zz: coupling.permeability_m_s / (rho0 * gravity) * (
-            excess_pa(soil_height - zz + eps) - excess_pa(soil_height - zz - eps)) / (2 * eps)
-        vz_s = -q(zs)
-        vz_w = np.where(in_soil, q(zw) * (1.0 - coupling.porosity) / coupling.porosity, 0.0)
+    vz_s = seepage_velocities(du_s, coupling, rho0)[0]
+    vz_w = seepage_velocities(du_w, coupling, rho0)[1]
 
     x = np.concatenate([xs, xw, xb])
     z = np.concatenate([zs, zw, zb])
@@ -101,15 +94,3 @@ def saturated_layer(length: float, soil_height: float, water_depth: float, dx: f
     p.add_field("porosity", np.concatenate([np.full(xs.size, coupling.porosity), n_w, np.ones(xb.size)]))
     margin = (layers + 2) * dx
     return p, (-margin, length + margin, -margin, box_height + margin), mat
-
-
-def terzaghi_excess(z_over_hdr, tv: float, terms: int = 400) -> np.ndarray:
-    """Terzaghi's 1-D consolidation isochrone u/u0 = Σ (2/M) sin(M z/H_dr) e^{−M² Tv}, M = π(2m+1)/2.
-
-    z from the drained face; used for a consolidation start past the initial discontinuity (Tv > 0).
-    """
-    if not tv > 0:
-        raise ValueError("terzaghi_excess: Tv must be > 0 (the series does not converge at Tv = 0)")
-    m = np.pi * (2 * np.arange(terms) + 1) / 2
-    z = np.clip(np.asarray(z_over_hdr, dtype=np.float64), 0.0, None)
-    return (2.0 / m * np.sin(np.multiply.outer(z, m)) * np.exp(-m * m * tv)).sum(-1)

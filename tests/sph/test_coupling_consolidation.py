@@ -24,8 +24,9 @@ import pandas as pd
 import pytest
 from pathlib import Path
 
+from sph.consolidation import terzaghi_excess
 from sph.coupling import CouplingParams
-from sph_builders import saturated_layer, terzaghi_excess
+from sph_builders import saturated_layer
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_SOIL, PHASE_WATER
 from sph.soil import SoilParams
@@ -42,22 +43,23 @@ def consolidating_layer(dx: float, length: float = L):
     soil = SoilParams(friction_angle_deg=30.0, cohesion_pa=2000.0, youngs_modulus_pa=E, poisson_ratio=NU,
                       art_stress_eps=0.0, wall_friction_angle_deg=0.0)
     cp = CouplingParams(porosity=0.4, permeability_m_s=K)
-    p, dom, mat = saturated_layer(length, H, HW, dx, soil, cp, c0=C0,
-                                  excess_pa=lambda d: U0 * terzaghi_excess(d / H, TV0))
+    p, dom, mat = saturated_layer(length, H, HW, dx, soil, cp, c0=C0, excess_pa=U0, excess_tv=TV0)
     return Simulation(p, dx, WaterParams(c0=C0), Numerics(), None, dom, threads=1, soil=mat, coupling=cp), p.phase
 
 
-def degree_of_consolidation(sim, phase, x0, z0, length=L):
-    """(U from the excess pore pressure, U from the settlement, excess u/u0 and depth/H per middle soil particle)."""
+def degree_of_consolidation(sim, phase, x0, z0, length=L, height=H, water=HW, u0=U0, modulus=EOED):
+    """(U from the excess pore pressure, U from the settlement, excess u/u0 and depth/H per middle soil particle)
+    of a layer ``height`` thick under water to ``water`` that started on Terzaghi's isochrone at TV0 with ``u0``
+    (``modulus``: its oedometric modulus M)."""
     st = sim.state()
     s = phase == PHASE_SOIL
     mid = (x0[s] > length / 3) & (x0[s] < 2 * length / 3)
-    u = (st["p"][s] - 1000.0 * 9.81 * (HW - st["z"][s]))[mid] / U0
-    depth = (H - z0[s][mid]) / H
+    u = (st["p"][s] - 1000.0 * 9.81 * (water - st["z"][s]))[mid] / u0
+    depth = (height - z0[s][mid]) / height
     u_start = terzaghi_excess(depth, TV0)
     top = z0[s][mid] == z0[s][mid].max()
     settlement = z0[s][mid][top].mean() - st["z"][s][mid][top].mean()
-    final = U0 * H * u_start.mean() / EOED  # oedometric settlement of the excess left at Tv0
+    final = u0 * height * u_start.mean() / modulus  # oedometric settlement of the excess left at Tv0
     u_tv0 = 1.0 - u_start.mean()
     return 1.0 - u.mean(), u_tv0 + (1.0 - u_tv0) * settlement / final, u, depth
 
