@@ -43,7 +43,7 @@ class WallMotion:
         return d, v
 
 
-def _smoothstep(u: float) -> tuple[float, float, float]:
+def smoothstep(u: float) -> tuple[float, float, float]:
     """Quintic ramp s(u) = 10u³ - 15u⁴ + 6u⁵ and its first two derivatives (C2 at both ends)."""
     return (u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) ** 2,
             60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
@@ -61,10 +61,10 @@ class HarmonicWallMotion(WallMotion):
 
     def _envelope(self, tau: float) -> tuple[float, float, float]:
         if self.ramp > 0 and tau < self.ramp:
-            s, ds, dds = _smoothstep(tau / self.ramp)
+            s, ds, dds = smoothstep(tau / self.ramp)
             return s, ds / self.ramp, dds / self.ramp ** 2
         if self.ramp > 0 and tau > self.duration - self.ramp:
-            s, ds, dds = _smoothstep((self.duration - tau) / self.ramp)
+            s, ds, dds = smoothstep((self.duration - tau) / self.ramp)
             return s, -ds / self.ramp, dds / self.ramp ** 2
         return 1.0, 0.0, 0.0
 

@@ -2,7 +2,7 @@
 symplectic position-Verlet predictor–corrector of DualSPHysics; adaptive time step from the
 acoustic CFL, the force criterion (Eq. 34) and the viscous limit.
 
-A step runs the passes its scene needs (``sph.compose``: walls, soil, water, coupling, in that order) and
+A step runs the passes its scene needs (``sph.compose``: walls, soil, load, water, coupling, in that order) and
 one fused advance that moves every particle, sorts by cell (counting sort, every step, so each
 neighbour row stays one contiguous index range), reorders the whole state and applies the Tait EOS to
 the phases the passes name. ``Simulation`` holds no branch on which materials a scene has.
@@ -24,6 +24,7 @@ from sph.compose import compose
 from sph.coupling import CouplingParams
 from sph.kernels import SUPPORT, kernel_id, lattice_gradient_factor, norm
 from sph.neighbours import Grid, cell_of, counting_sort
+from sph.passes.load import SurfaceLoad
 from sph.particles import (IMASS, IP, IRHO, IVX, IVZ, IX, IX0, IZ, IZ0, PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER,
                            Particles)
 from sph.soil import SoilParams
@@ -333,11 +334,12 @@ class Simulation:
 
     def __init__(self, particles: Particles, dx: float, water: WaterParams, numerics: Numerics,
                  motion: WallMotion | None, domain, threads: int | None = None, soil: SoilParams | None = None,
-                 coupling: CouplingParams | None = None):
+                 coupling: CouplingParams | None = None, loads: tuple[SurfaceLoad, ...] = ()):
         if not dx > 0:
             raise ValueError("Simulation: dx must be positive")
         self.dx, self.water, self.numerics = float(dx), water, numerics
         self.soil_params, self.coupling_params = soil, coupling
+        self.loads = tuple(loads)  # surface loads on the soil (``sph.passes.load``)
         self.motion = motion if motion is not None else WallMotion()
         self.h = numerics.h_factor * self.dx
         self.grid = Grid.over(domain, SUPPORT * self.h)
@@ -592,7 +594,7 @@ class Simulation:
         tiny = Particles(pt.data[[pt.row(k) for k in names]][:, keep].copy(), pt.phase[keep].copy(),
                          np.arange(keep.size, dtype=np.int64), names)
         sim = Simulation(tiny, self.dx, self.water, self.numerics, self.motion, self.domain, self.threads,
-                         self.soil_params, self.coupling_params)
+                         self.soil_params, self.coupling_params, self.loads)
         sim.step(dt_cap=1e-9)
         sim.step(dt_cap=1e-9)
         self.compile_seconds += time.perf_counter() - t0

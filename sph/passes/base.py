@@ -1,6 +1,7 @@
 """What a physics pass declares and the stages of a step it may act at (``sph.compose`` builds the list).
 
-A pass is built for a scene only when the scene has the phases it needs (``wanted``); it adds the
+A pass is built for a scene only when the scene has the phases it needs (``wanted``) and, for a pass driven
+by other scene input (the surface loads), that input (``built``); it adds the
 particle rows it owns when it is built, names the phases whose pressure the advance takes from the Tait
 EOS and the rows snapshots carry, and gives its signal speed and any time-step limit of its own. The
 integrator (``sph.integrate.Simulation``) calls, in the composer's order:
@@ -13,8 +14,8 @@ integrator (``sph.integrate.Simulation``) calls, in the composer's order:
 - symplectic: ``after_half`` after each of the predictor and the corrector position updates.
 
 ``sim`` is the running ``Simulation``; passes read its step arrays (``f``, ``phase``, ``cell``, ``cell_start``,
-``grid``, ``ax``, ``az``, ``drho``, ``vol``, ``pr``, ``perm``, ``dt_prev``) and kernel constants (``kid``, ``h``,
-``dx``, ``fac``, ``nchunk``).
+``grid``, ``ax``, ``az``, ``drho``, ``vol``, ``pr``, ``perm``, ``dt_prev``, the clock ``t``), kernel constants (``kid``,
+``h``, ``dx``, ``fac``, ``nchunk``) and scene input beyond the particles (``loads``).
 """
 from __future__ import annotations
 
@@ -32,6 +33,12 @@ class Pass:
     def wanted(phases: frozenset[int]) -> bool:
         """Whether a scene with these phases needs this pass."""
         raise NotImplementedError
+
+    @classmethod
+    def built(cls, phases: frozenset[int], sim) -> bool:
+        """Whether ``sph.compose`` builds this pass on ``sim``: the phases it needs; a pass that acts on other scene
+        input (``sim.loads``) adds that condition."""
+        return cls.wanted(phases)
 
     def dt_limits(self) -> tuple[tuple[float, str], ...]:
         """Time-step limits of its own, as (dt, name of the limit)."""
