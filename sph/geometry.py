@@ -84,11 +84,21 @@ def wall_particles(length: float, height: float, dx: float, layers: int, closed_
     return np.concatenate(xs), np.concatenate(zs)
 
 
-def cells_in(i, k, si, sk) -> np.ndarray:
-    """True where lattice cell (i, k) is one of the cells (si, sk)."""
+def cell_index(i, k, si, sk) -> np.ndarray:
+    """Index into (si, sk) of each lattice cell (i, k); −1 where it is none of them."""
     if len(si) == 0:
-        return np.zeros(len(i), dtype=bool)
+        return np.full(len(i), -1, dtype=np.int64)
     every = np.concatenate([i, k, si, sk])
     off = int(every.min()) - 1
     span = int(every.max()) - off + 1
-    return np.isin((i - off) * span + (k - off), (si - off) * span + (sk - off))
+    keys = (np.asarray(si) - off) * span + (np.asarray(sk) - off)
+    order = np.argsort(keys)
+    sorted_keys = keys[order]
+    want = (np.asarray(i) - off) * span + (np.asarray(k) - off)
+    pos = np.minimum(np.searchsorted(sorted_keys, want), len(keys) - 1)
+    return np.where(sorted_keys[pos] == want, order[pos], -1).astype(np.int64)
+
+
+def cells_in(i, k, si, sk) -> np.ndarray:
+    """True where lattice cell (i, k) is one of the cells (si, sk)."""
+    return cell_index(i, k, si, sk) >= 0

@@ -4,7 +4,10 @@ Particle centres sit at ((i + 0.5) dx, (k + 0.5) dx) inside each body; the walls
 layers of boundary particles outside the inside faces (corners filled). Water starts hydrostatic:
 p = rho0 g (H - z) below its own free surface H, density from the inverse Tait EOS (Eq. 10), so a
 tank at rest stays at rest. Saturated soil (``sph.coupling``) gets pore-water particles on its own
-lattice, part of the water column above them, and a geostatic effective stress with γ′.
+lattice, part of the water column above them, and a geostatic effective stress with γ′. Surface loads
+acting at t = 0 and ``[bodies.initial_excess]`` start the soil in 1-D equilibrium under them
+(``sph.consolidation``): σ′_v = γ′ depth + load − u, the pore water (and the walls beside it) at
+hydrostatic + u, seeping steadily where u varies with depth.
 """
 from __future__ import annotations
 
@@ -18,11 +21,13 @@ from scipy.spatial import cKDTree
 from data_schemas.errors import InputError
 from data_schemas.scene import COUPLING_VARIABLES, PARTICLE_VARIABLES, STRESS_VARIABLES, Scene
 from sph.boundaries import WallMotion, wall_motion
+from sph.consolidation import excess_profile, oedometric_stress, seepage_velocities
 from sph.coupling import CouplingParams
 from sph.coupling_scene import pore_water_porosity, saturated_soil
-from sph.geometry import body_lattice, cells_in, free_surface_height, wall_particles
+from sph.geometry import body_lattice, cell_index, cells_in, free_surface_height, wall_particles
 from sph.integrate import Numerics, Simulation, WaterParams
 from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
+from sph.passes.load import SurfaceLoad, surcharge_at_start
 from sph.soil import SoilParams
 from sph.soil_scene import soil_material, soil_state
 from sph.water import tait_density
@@ -46,6 +51,7 @@ class Setup:
     checkpoint_every_s: float = 600.0
     soil: SoilParams | None = None
     coupling: CouplingParams | None = None
+    loads: tuple[SurfaceLoad, ...] = ()
 
 
 def lattice_of_kind(scene: Scene, kind: str, dx: float) -> tuple[np.ndarray, np.ndarray]:
@@ -106,6 +112,25 @@ def _coupling(soil_bodies, has_water: bool, rho_w: float) -> CouplingParams | No
     return CouplingParams(porosity=b0.porosity, permeability_m_s=b0.permeability_m_s, grain_density=grain)
 
 
+def _initial_excess(scene: Scene, dx: float, si, sk, j, z) -> tuple[np.ndarray, np.ndarray]:
+    """(u in Pa, ∂u/∂depth in Pa/m) of ``[bodies.initial_excess]`` at heights z in the soil column of soil lattice
+    particle j (−1: none; u = 0): depth below that column's top, the column the layer (drained at its top)."""
+    top = free_surface_height(si, sk, dx)
+    bottom = -free_surface_height(si, -sk - 1, dx)  # mirrored, each column's top is our column's bottom
+    j = np.asarray(j)
+    u, du = np.zeros(len(z)), np.zeros(len(z))
+    for body in scene.bodies:
+        ex = getattr(body, "initial_excess", None)
+        if ex is None:
+            continue
+        mine = cells_in(si, sk, *body_lattice(body, dx))
+        at = np.flatnonzero(j >= 0)
+        at = at[mine[j[at]] & (z[at] < top[j[at]])]
+        jj = j[at]
+        u[at], du[at] = excess_profile(top[jj] - z[at], top[jj] - bottom[jj], 1e3 * ex.u0_kpa, ex.profile, ex.tv)
+    return u, du
+
+
 def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_text: str | None = None) -> Setup:
     """Particles, engine settings and run settings of ``scene``; ``dx`` overrides ``[resolution] dx_m``."""
     if dx is None:
@@ -157,6 +182,23 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
         n_w = pore_water_porosity(xw, zw, cells_in(i, k, si, sk), xs, zs, st["mass"], dx,
                                   numerics.h_factor * dx, numerics.kernel, coupling)
 
+    # loads acting at t = 0 and initial excess pore pressures: 1-D equilibrium under them (sph.consolidation)
+    loads = tuple(SurfaceLoad(1e3 * ld.pressure_kpa, *ld.x_range_m, ld.start_s, ld.ramp_s) for ld in scene.loads)
+    vz_w, vz_s = np.zeros(len(xw)), np.zeros(len(xs))
+    if st is not None:
+        u_s = np.zeros(len(xs))
+        if coupling is not None:
+            u_s, du_s = _initial_excess(scene, dx, si, sk, np.arange(len(xs)), zs)
+            u_w, du_w = _initial_excess(scene, dx, si, sk, cell_index(i, k, si, sk), zw)
+            dist, jb = cKDTree(np.stack([xs, zs], axis=1)).query(np.stack([xb, zb], axis=1))
+            p_w = p_w + u_w
+            p_b = p_b + _initial_excess(scene, dx, si, sk, np.where(dist <= (c.wall_layers + 1.5) * dx, jb, -1), zb)[0]
+            vz_s = seepage_velocities(du_s, coupling, water.rho0)[0]
+            vz_w = seepage_velocities(du_w, coupling, water.rho0)[1]
+        sig = oedometric_stress(tuple(st[name] for name in STRESS_VARIABLES), surcharge_at_start(loads, xs) - u_s,
+                                soil.poisson_ratio)
+        st.update(zip(STRESS_VARIABLES, sig))
+
     x = np.concatenate([xb, xw, xs])
     z = np.concatenate([zb, zw, zs])
     phase = np.concatenate([np.full(len(xb), PHASE_BOUNDARY), np.full(len(xw), PHASE_WATER),
@@ -166,7 +208,7 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
     mass = rho * dx * dx * np.concatenate([np.ones(len(xb)), n_w])
     rho = np.concatenate([rho, st["rho"] if st is not None else np.empty(0)])
     mass = np.concatenate([mass, st["mass"] if st is not None else np.empty(0)])
-    particles = Particles.from_arrays(x, z, phase, rho, mass)
+    particles = Particles.from_arrays(x, z, phase, rho, mass, vz=np.concatenate([np.zeros(len(xb)), vz_w, vz_s]))
     for name in STRESS_VARIABLES if st is not None else ():
         particles.add_field(name, np.concatenate([np.zeros(len(xb) + len(xw)), st[name]]))
     if coupling is not None:
@@ -193,6 +235,7 @@ def build(scene: Scene, base_dir: str | Path, dx: float | None = None, scene_tex
         t_end=t_end, snapshot_dt=snap, name=scene.name,
         scene_text=scene_text if scene_text is not None else scene.model_dump_json(),
         output_variables=variables, checkpoint_every_s=scene.run.checkpoint_every_s, soil=soil, coupling=coupling,
+        loads=loads,
     )
 
 
@@ -200,5 +243,5 @@ def make_simulation(setup: Setup, threads: int | None = None) -> Simulation:
     """A fresh ``Simulation`` of the setup (the setup's particles are copied, so it can be reused)."""
     return Simulation(
         setup.particles.copy(), setup.dx, setup.water, setup.numerics, setup.motion, setup.domain,
-        threads=threads, soil=setup.soil, coupling=setup.coupling,
+        threads=threads, soil=setup.soil, coupling=setup.coupling, loads=setup.loads,
     )
