@@ -194,6 +194,7 @@ class Water(Strict):
     alpha: NonNegative | None = None  # Monaghan artificial viscosity
     beta: NonNegative | None = None
     delta: NonNegative | None = None  # δ-SPH density diffusion (0 = off)
+    delta_pore: NonNegative | None = None  # δ between pore-water particles (saturated soil), less the linear part
     background_pressure_pa: NonNegative | None = None
 
 

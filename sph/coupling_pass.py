@@ -28,8 +28,8 @@ from sph.particles import IMASS, IP, IRHO, IVX, IVZ, IX, IZ, PHASE_BOUNDARY, PHA
 from sph.water import ETA2, delta_pair, momentum_pair
 
 # packed constants of the coupled passes
-(C_RHO_G, C_N0, C_K0, C_RHO_W0, C_C0, C_MU, C_ALPHA, C_BETA, C_DELTA, C_GX, C_GZ) = range(11)
-N_CONST = 11
+(C_RHO_G, C_N0, C_K0, C_RHO_W0, C_C0, C_MU, C_ALPHA, C_BETA, C_DELTA, C_GX, C_GZ, C_DELTA_PORE) = range(12)
+N_CONST = 12
 PORE_LIMIT = 0.99  # water particles with a smaller interpolated porosity are in the pores
 
 
@@ -271,6 +271,7 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
     alpha = cst[C_ALPHA]
     beta = cst[C_BETA]
     dhc = cst[C_DELTA] * h * c0
+    dhc_pore = cst[C_DELTA_PORE] * h * c0
     gx = cst[C_GX]
     gz = cst[C_GZ]
     inv_rho0 = 1.0 / rho_w0
@@ -361,7 +362,7 @@ def coupled_rates(f, phase, cell, cell_start, ncx, ncz, kid, h, fac, wnorm, ipor
         else:
             axi = fx + gx + dgx / mi
             azi = fz + gz + dgz / mi
-            drho[i] = storage_rate(rhoi, f[iporo, i], -flux) + dhc * sdiff
+            drho[i] = storage_rate(rhoi, f[iporo, i], -flux) + (dhc if f[iporo, i] >= PORE_LIMIT else dhc_pore) * sdiff
         adx[i] = dgx / mi
         adz[i] = dgz / mi
         ax[i] = axi

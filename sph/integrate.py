@@ -38,7 +38,9 @@ class Diverged(RuntimeError):
 @dataclass(frozen=True)
 class WaterParams:
     """Water: ρ0 (kg/m³), c0 (m/s; paper Table 1: 55), γ (Eq. 10), μ (Pa s), artificial viscosity α, β
-    (Eq. 24), δ-SPH coefficient (0 = off), background pressure (Pa)."""
+    (Eq. 24), δ-SPH coefficient (0 = off), background pressure (Pa), and δ between pore-water particles
+    (``sph.coupling_pass.density_gradient``): it only has to damp grid-scale pore-pressure noise, at a rate
+    ~ δ h c0 (π/dx)², and what it drains of a smooth excess pore pressure grows with it."""
 
     rho0: float = 1000.0
     c0: float = 55.0
@@ -48,12 +50,13 @@ class WaterParams:
     beta: float = 0.0
     delta: float = 0.1
     background_pressure: float = 0.0
+    delta_pore: float = 0.01
 
     def __post_init__(self):
         if not (self.rho0 > 0 and self.c0 > 0 and self.gamma > 0):
             raise ValueError("WaterParams: rho0, c0 and gamma must be positive")
-        if min(self.viscosity, self.alpha, self.beta, self.delta) < 0:
-            raise ValueError("WaterParams: viscosity, alpha, beta and delta must be >= 0")
+        if min(self.viscosity, self.alpha, self.beta, self.delta, self.delta_pore) < 0:
+            raise ValueError("WaterParams: viscosity, alpha, beta, delta and delta_pore must be >= 0")
 
 
 @dataclass(frozen=True)

@@ -96,7 +96,7 @@ def _water_params(scene: Scene, depth: float, g: float) -> WaterParams:
     w = scene.water
     c0 = w.sound_speed_m_s if w.sound_speed_m_s is not None else 10.0 * math.sqrt(2.0 * g * max(depth, 1e-3))
     kw = dict(rho0=w.density_kg_m3, c0=c0, gamma=w.gamma, viscosity=w.viscosity_pa_s)
-    for key, name in (("alpha", "alpha"), ("beta", "beta"), ("delta", "delta"), ("background_pressure", "background_pressure_pa")):
+    for key, name in (("alpha", "alpha"), ("beta", "beta"), ("delta", "delta"), ("delta_pore", "delta_pore"), ("background_pressure", "background_pressure_pa")):
         if getattr(w, name) is not None:
             kw[key] = getattr(w, name)
     return WaterParams(**kw)

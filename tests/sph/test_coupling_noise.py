@@ -6,7 +6,9 @@ saturated layer excited one of ±2 kPa that the skeleton then carried as extra e
 (issue 11). δ-SPH between pore-water particles, less the renormalised linear part of the density field
 (sph.coupling_pass.density_gradient), damps it; Terzaghi's smooth excess still drains at c_v
 (tests/sph/test_coupling_consolidation.py) and the sinking plug still follows Darcy (test_coupling_darcy.py).
-Measured (dx 0.02, c0 20, δ 0.1): 300 Pa fall to 0.1 Pa in 0.05 s; with δ = 0, 298 Pa remain.
+Measured (dx 0.02, c0 20): with the default δ_pore = 0.01, 300 Pa fall to 0.7 Pa in 0.2 s (48 Pa at 0.05 s;
+δ_pore = 0.1 takes them to 0.1 Pa in 0.05 s but drains Terzaghi's top rows and the sinking plug a few per
+cent fast); with δ_pore = 0, 295 Pa remain.
 """
 import numpy as np
 import pytest
@@ -30,7 +32,7 @@ def _checkerboard_amplitude(delta: float, t_end: float) -> tuple[float, float]:
     sign = np.where((np.round(p.x / DX - 0.5) + np.round(p.z / DX - 0.5)) % 2 == 0, 1.0, -1.0)
     hyd = 1000.0 * 9.81 * (HW - p.z)
     p.rho[pore] = tait_density(hyd[pore] + AMP * sign[pore], 1000.0, C0)
-    sim = Simulation(p, DX, WaterParams(c0=C0, delta=delta), Numerics(), None, dom, threads=1, soil=mat, coupling=CP)
+    sim = Simulation(p, DX, WaterParams(c0=C0, delta_pore=delta), Numerics(), None, dom, threads=1, soil=mat, coupling=CP)
 
     def amplitude():
         st = sim.state()
@@ -42,11 +44,11 @@ def _checkerboard_amplitude(delta: float, t_end: float) -> tuple[float, float]:
 
 
 def test_pore_pressure_checkerboard_is_damped():
-    start, end = _checkerboard_amplitude(0.1, 0.05)
+    start, end = _checkerboard_amplitude(WaterParams().delta_pore, 0.2)
     assert start == pytest.approx(AMP, rel=0.01)
     assert abs(end) < 0.1 * start, end
 
 
 def test_without_density_diffusion_the_checkerboard_stays():
-    start, end = _checkerboard_amplitude(0.0, 0.05)
+    start, end = _checkerboard_amplitude(0.0, 0.2)
     assert end > 0.5 * start, end  # the zero mode: nothing else removes it

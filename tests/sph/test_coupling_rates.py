@@ -199,7 +199,8 @@ def reference_rates(x, z, vx, vz, rho, p, m, phase, por, ctot, h, kernel, wp: Wa
         if water[i]:
             lin = 0.5 * ((grad[i, 0] + grad[:, 0]) * rx + (grad[i, 1] + grad[:, 1]) * rz)  # linear part ρ_i − ρ_j
             psi = 2 * (rho[i] - rho - lin) * r2 * f / (r2 + eta2) * vmix
-            drho[i] += wp.delta * h * wp.c0 * np.sum(psi[nb & (free if free[i] else pore)])
+            delta = wp.delta if free[i] else wp.delta_pore
+            drho[i] += delta * h * wp.c0 * np.sum(psi[nb & (free if free[i] else pore)])
     return ax, az, drho, cx, cz
 
 
@@ -224,7 +225,7 @@ def _soil_only(p: Particles, wp: WaterParams, kernel: str):
 @pytest.mark.parametrize("kernel, beta", [("cubic", 0.0), ("wendland", 0.0), ("cubic", 0.2)])
 def test_coupled_pass_matches_reference(kernel, beta):
     p = _cloud()
-    wp = WaterParams(rho0=RHO_W0, c0=C0, alpha=0.05, beta=beta, viscosity=0.05, delta=0.1)
+    wp = WaterParams(rho0=RHO_W0, c0=C0, alpha=0.05, beta=beta, viscosity=0.05, delta=0.1, delta_pore=0.03)
     sim = Simulation(p, DX, wp, Numerics(kernel=kernel), _Slide(), DOMAIN, threads=1, soil=SOIL, coupling=CP)
     pt = sim.particles
 
@@ -275,7 +276,7 @@ def test_beta_reaches_the_water_of_a_saturated_scene():
     """[water] beta enters the coupled pass (it was silently ignored there before the water pair terms were shared)."""
     got = []
     for beta in (0.0, 0.5):
-        wp = WaterParams(rho0=RHO_W0, c0=C0, alpha=0.05, beta=beta, viscosity=0.05, delta=0.1)
+        wp = WaterParams(rho0=RHO_W0, c0=C0, alpha=0.05, beta=beta, viscosity=0.05, delta=0.1, delta_pore=0.03)
         sim = Simulation(_cloud(), DX, wp, Numerics(), _Slide(), DOMAIN, threads=1, soil=SOIL, coupling=CP)
         sim._rates()
         water = sim.particles.phase == PHASE_WATER
