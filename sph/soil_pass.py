@@ -8,7 +8,10 @@ pore-pressure terms, which belong to the soil–water coupling), then the elasti
 rate: Eqs. 15, 21; the plastic part is the model's correction after the update).
 With tension positive the viscous term enters as −Π_ij δ^{αβ} (the paper prints +Π, the sign of
 the pressure convention; −Π is the dissipative one). Artificial stress: (R_i + R_j) f_ij^n
-(Gray et al. 2001; the paper writes R_i).
+(Gray et al. 2001; the paper writes R_i), with R_i (Eq. 23) taken from the kernel-smoothed stress
+around i (``artificial_stress_pass``), so that it answers the tension of the stress field, as Gray et
+al.'s analysis assumes, and not the particle-to-particle scatter of the stress: R_i from σ_i itself
+made a stable φ = 0 cut creep (``artificial_stress_pass`` says why).
 
 Walls: dynamic boundary particles (``PHASE_BOUNDARY``) act as the mirror image of the soil
 particle i they touch (after Bui et al. 2008): they carry its stress, density and artificial
@@ -168,19 +171,81 @@ def artificial_stress_tensors(sxx, szz, sxz, rho, eps: float = 0.3) -> tuple[np.
 
 
 @njit(parallel=True)
-def artificial_stress_pass(f, phase, isig, eps, rart):
+def artificial_stress_pass(f, phase, cell, cell_start, ncx, ncz, kid, h, isig, eps, rart):
     """R (Eq. 23) of every soil particle into rart[0:3] = (Rxx, Rzz, Rxz), zero elsewhere; before the pair pass.
 
-    ``isig`` holds the rows of sxx, szz, sxz, syy in ``f``.
+    R_i is the artificial stress of the Shepard-smoothed soil stress σ̄_i = Σ_j V_j W_ij σ_j / Σ_j V_j W_ij
+    (soil neighbours, i included; ``isig`` holds the rows of sxx, szz, sxz in ``f``). Why not σ_i itself: the
+    pair term Σ_j m_j (R_i + R_j) f_ij^n ∇W_ij weights near neighbours more than the stress term Σ_j m_j
+    (σ_i/ρ_i² + σ_j/ρ_j²) ∇W_ij does: on the starting lattice (cubic spline, h = 1.3 Δp) its response to a
+    stress wave along the lattice diagonal is 0.45 of the stress term's for long waves but over 3.3 times it
+    for waves with a period under 2.7 Δp along x (k Δp > 0.73π per component; 22 times near the 2 Δp
+    mode, which the stress term does not see). With ε = 0.3 the artificial force of such a wave exceeds and
+    reverses the stress force, and in tension (where R follows σ) the wave grows: a φ = 0 cut at 0.7 of its
+    critical height built a stress scatter of 0.30 c (a period-3 pattern along its rows) within 0.15 s,
+    its upper part sat on the yield surface particle by particle and the cut crept without end (crest
+    0.13 % → 0.62 % of H from 1 to 10 s, ``tests/sph/test_soil_rest.py``; with ε = 0.1 or 0 it did not).
+    Smoothing passes the kernel's Shepard filter over the pattern: the artificial response is then at most
+    0.45 of the stress term's at every wavelength, so it cannot reverse it for any ε ≤ 1. Under a uniform
+    stress σ̄_i = σ_i, so the pair-geometry part f_ij^n ∇W_ij, which is what resists clumping in Gray et al.'s
+    analysis, acts as before.
+
+    The largest in-plane principal stress is convex in σ, so σ̄_i is in compression (R_i = 0) wherever no soil
+    particle of the 3 x 3 cells around i is in tension: those particles skip the sum (a soil at rest in
+    compression costs one pass over the cells).
     """
+    inv_h = 1.0 / h
+    r2max = 4.0 * h * h
+    isxx, iszz, isxz = isig[0], isig[1], isig[2]
+    ncell = cell_start.shape[0] - 1
+    tensile = np.zeros(ncell, dtype=np.bool_)  # a soil particle of the cell has a tensile principal stress
+    if eps > 0.0:
+        for c in prange(ncell):
+            for j in range(cell_start[c], cell_start[c + 1]):
+                if phase[j] == PHASE_SOIL:
+                    sxx, szz, sxz = f[isxx, j], f[iszz, j], f[isxz, j]
+                    half = 0.5 * (sxx - szz)
+                    if 0.5 * (sxx + szz) + math.sqrt(half * half + sxz * sxz) > 0.0:
+                        tensile[c] = True
+                        break
     for i in prange(phase.shape[0]):
-        if phase[i] == PHASE_SOIL and eps > 0.0:
-            rart[0, i], rart[1, i], rart[2, i] = artificial_stress(f[isig[0], i], f[isig[1], i], f[isig[2], i],
-                                                                   f[IRHO, i], eps)
-        else:
-            rart[0, i] = 0.0
-            rart[1, i] = 0.0
-            rart[2, i] = 0.0
+        rart[0, i] = 0.0
+        rart[1, i] = 0.0
+        rart[2, i] = 0.0
+        if phase[i] != PHASE_SOIL or eps <= 0.0:
+            continue
+        c = cell[i]
+        cz = c // ncx
+        cx = c - cz * ncx
+        near = False
+        for kz in range(max(cz - 1, 0), min(cz + 2, ncz)):
+            for kx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                near = near or tensile[kz * ncx + kx]
+        if not near:
+            continue
+        xi = f[IX, i]
+        zi = f[IZ, i]
+        wsum = 0.0
+        sxx = 0.0
+        szz = 0.0
+        sxz = 0.0
+        for dz in range(-1, 2):
+            s, e = row_range(c, dz, ncx, ncz, cell_start)
+            for j in range(s, e):
+                if phase[j] != PHASE_SOIL:
+                    continue
+                xij = xi - f[IX, j]
+                zij = zi - f[IZ, j]
+                r2 = xij * xij + zij * zij
+                if r2 >= r2max:
+                    continue
+                w = w_of_q(kid, math.sqrt(r2) * inv_h) * f[IMASS, j] / f[IRHO, j]
+                wsum += w
+                sxx += w * f[isxx, j]
+                szz += w * f[iszz, j]
+                sxz += w * f[isxz, j]
+        inv = 1.0 / wsum  # i itself is in the sum: wsum > 0
+        rart[0, i], rart[1, i], rart[2, i] = artificial_stress(sxx * inv, szz * inv, sxz * inv, f[IRHO, i], eps)
 
 
 @njit(parallel=True)

@@ -14,9 +14,9 @@ from sph.soil_pass import (artificial_stress_pass, pack_params, rows_symplectic_
 class SoilPass(Pass):
     """Owns the stress rows (sxx, szz, sxz, syy, then the model's state rows) and their integrator history.
 
-    Per (half) step: artificial stress (Eq. 23), the pair pass (acceleration, density rate, velocity gradient),
-    the model's trial rate; after the update of the rows, the model's correction (Drucker–Prager: the return
-    to the yield surface). Soil pressure is not the Tait EOS's: 0 dry, the pore pressure when saturated.
+    Per (half) step: artificial stress (Eq. 23, of the kernel-smoothed stress), the pair pass (acceleration,
+    density rate, velocity gradient), the model's trial rate; after the update of the rows, the model's correction
+    (Drucker–Prager: the return to the yield surface). Soil pressure is not the Tait EOS's: 0 dry, the pore pressure when saturated.
     """
 
     name = "soil"
@@ -54,7 +54,8 @@ class SoilPass(Pass):
 
     def rates(self, sim) -> float:
         g = sim.grid
-        artificial_stress_pass(sim.f, sim.phase, self.isig, self.params.art_stress_eps, self.rart)
+        artificial_stress_pass(sim.f, sim.phase, sim.cell, sim.cell_start, g.ncx, g.ncz, sim.kid, sim.h, self.isig,
+                               self.params.art_stress_eps, self.rart)
         chk = soil_rates(sim.f, sim.phase, sim.cell, sim.cell_start, g.ncx, g.ncz, sim.nchunk, sim.kid, sim.h,
                          sim.fac, self.isig, self.rart, self.prm, sim.ax, sim.az, sim.drho, self.grad)[2]
         return chk + self.model.trial_rate(sim.f, sim.phase, self.isig, self.grad, self.mprm, self.dsig)

@@ -4,6 +4,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from scipy.spatial import cKDTree
+
+from data_schemas.scene import STRESS_VARIABLES
+from sph.geometry import lattice_rectangle, wall_particles
+from sph.integrate import Numerics, Simulation, WaterParams
 from sph.kernels import kernel_f, kernel_id, kernel_w, norm
 from sph.neighbours import Grid, sort_by_cell
 from sph.particles import PHASE_BOUNDARY, PHASE_SOIL, PHASE_WATER, Particles
@@ -53,8 +58,12 @@ def _reference(p, soil, kernel="cubic"):
     s = [p.field(k) for k in ("sxx", "szz", "sxz", "syy")]
     soil_idx = np.flatnonzero(p.phase == PHASE_SOIL)
     R = np.zeros((3, p.n))
-    for i in soil_idx:
-        R[:, i] = artificial_stress(s[0][i], s[1][i], s[2][i], rho[i], soil.art_stress_eps)
+    for i in soil_idx:  # Eq. 23 of the Shepard-smoothed soil stress around i (i included)
+        r = np.hypot(x[i] - x[soil_idx], z[i] - z[soil_idx])
+        near = soil_idx[r < 2 * H]
+        wv = kernel_w(np.hypot(x[i] - x[near], z[i] - z[near]), H, kernel) * m[near] / rho[near]
+        sm = [np.sum(wv * s[k][near]) / np.sum(wv) for k in range(3)]
+        R[:, i] = artificial_stress(*sm, rho[i], soil.art_stress_eps)
     out = {k: np.zeros(p.n) for k in ("ax", "az", "drho", "dsxx", "dszz", "dsxz", "dsyy")}
     for i in soil_idx:
         L = np.zeros((2, 2))
@@ -137,7 +146,8 @@ def _run_pass(p, soil, kernel="cubic"):
     n = p.n
     rart = np.zeros((3, n))
     rows = np.array([p.row(k) for k in ("sxx", "szz", "sxz", "syy")], dtype=np.int64)
-    artificial_stress_pass(p.data, p.phase, rows, soil.art_stress_eps, rart)
+    artificial_stress_pass(p.data, p.phase, cell, cell_start, grid.ncx, grid.ncz, kid, H, rows, soil.art_stress_eps,
+                           rart)
     out = [np.zeros(n) for _ in range(3)]
     grad, dsig = np.zeros((4, n)), np.zeros((4, n))
     amax2, vmax2, _ = soil_rates(p.data, p.phase, cell, cell_start, grid.ncx, grid.ncz, 3, kid, H,
@@ -250,3 +260,82 @@ def test_fast_shear_holds_the_yield_strength_through_the_verlet_update():
     assert 2 * soil.shear_modulus * gdot * dt > 5 * strength  # the regime that broke the explicit plastic term
     assert strength == pytest.approx(3 * alpha * 1e3, rel=1e-9)  # no volumetric plastic flow with psi = 0
     np.testing.assert_allclose(hist[80:], strength, rtol=1e-6)
+
+
+def _lattice_force(stress, eps, n=24):
+    """Interior accelerations (gravity off) of an n x n lattice carrying the stress (sxx, szz, sxz, syy) = stress(x, z)."""
+    ii, kk = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    x, z = (ii.ravel() + 0.5) * DX, (kk.ravel() + 0.5) * DX
+    p = Particles.from_arrays(x, z, np.full(x.size, PHASE_SOIL), np.full(x.size, 2000.0), np.full(x.size, 2000.0 * DX**2))
+    for name, values in zip(("sxx", "szz", "sxz", "syy"), stress(x, z)):
+        p.add_field(name, values)
+    grid = Grid.over((0.0, n * DX, 0.0, n * DX), 2 * H)
+    cell, perm, cell_start = sort_by_cell(p.x, p.z, grid)
+    p.reorder(perm)
+    soil = SoilParams(density=2000.0, friction_angle_deg=0.0, cohesion_pa=1e9, art_stress_eps=eps, av_alpha=0.0,
+                      av_beta=0.0)
+    kid = kernel_id("cubic")
+    rows = np.array([p.row(k) for k in ("sxx", "szz", "sxz", "syy")], dtype=np.int64)
+    rart = np.zeros((3, p.n))
+    artificial_stress_pass(p.data, p.phase, cell, cell_start, grid.ncx, grid.ncz, kid, H, rows, eps, rart)
+    ax, az, drho, grad = np.zeros(p.n), np.zeros(p.n), np.zeros(p.n), np.zeros((4, p.n))
+    soil_rates(p.data, p.phase, cell, cell_start, grid.ncx, grid.ncz, 3, kid, H, norm("cubic", H) / H**2, rows, rart,
+               pack_params(soil, kid, H, DX, (0.0, 0.0)), ax, az, drho, grad)
+    inner = (p.x > 6 * DX) & (p.x < (n - 6) * DX) & (p.z > 6 * DX) & (p.z < (n - 6) * DX)
+    return ax[inner], az[inner]
+
+
+@pytest.mark.parametrize("kdx", [0.3 * np.pi, 0.6 * np.pi, 0.8 * np.pi, 0.9 * np.pi])
+def test_artificial_stress_does_not_reverse_the_force_of_a_short_stress_wave(kdx):
+    """A tensile stress with a ripple along the lattice diagonal, σ = (T0 + A cos(k·x)) I, k = (kdx, kdx)/Δp.
+
+    The stress term pushes the particles away from the ripple's peaks; the artificial stress (ε = 0.3, R from the
+    smoothed stress) takes away at most 0.45 ε of that push at any wavelength (it weights near neighbours more,
+    so a long wave loses 0.45 ε). With R from each particle's own stress the ratio of the pushes was 0.82,
+    0.52, −0.66 and −2.9 at kdx = 0.3, 0.6, 0.8, 0.9 π: short ripples pushed the other way, the particle-scale
+    instability that made a stable cohesive cut creep (tests/sph/test_soil_rest.py)."""
+    k = kdx / DX
+
+    def stress(x, z):
+        s = 2e3 + 1e3 * np.cos(k * (x + z))
+        return s, s, np.zeros_like(s), s
+
+    ax0, az0 = _lattice_force(stress, 0.0)
+    ax, az = _lattice_force(stress, 0.3)
+    push = ax0 * ax + az0 * az  # > 0: the same direction
+    size = ax0 ** 2 + az0 ** 2
+    assert size.max() > 0
+    big = size > 0.1 * size.max()
+    ratio = push[big] / size[big]
+    assert ratio.min() >= 1.0 - 0.45 * 0.3 - 0.01
+    assert ratio.max() <= 1.0 + 1e-9
+
+
+def _closest_pair_in_tension(eps, tension=50e3, t_end=0.1):
+    """Closest soil pair (in Δp) after t_end of an elastic 0.2 m block in uniform tension in a closed box (g = 0)."""
+    dx, side = 0.01, 0.2
+    i, k = lattice_rectangle((0.0, 0.0, side, side), dx)
+    rng = np.random.default_rng(1)
+    xs = (i + 0.5) * dx + rng.uniform(-0.01, 0.01, i.size) * dx  # a seed for the instability
+    zs = (k + 0.5) * dx + rng.uniform(-0.01, 0.01, i.size) * dx
+    xb, zb = wall_particles(side, side, dx, 3, closed_top=True)  # the stress mirror holds the tension
+    phase = np.r_[np.full(xs.size, PHASE_SOIL), np.full(xb.size, PHASE_BOUNDARY)]
+    rho = np.where(phase == PHASE_SOIL, 2000.0, 1000.0)
+    p = Particles.from_arrays(np.r_[xs, xb], np.r_[zs, zb], phase, rho, rho * dx * dx)
+    for name, v in zip(STRESS_VARIABLES, (tension, tension, 0.0, tension)):
+        p.add_field(name, np.where(phase == PHASE_SOIL, v, 0.0))
+    soil = SoilParams(density=2000.0, friction_angle_deg=0.0, cohesion_pa=1e9, youngs_modulus_pa=5e6, art_stress_eps=eps)
+    m = 5 * dx
+    sim = Simulation(p, dx, WaterParams(), Numerics(gravity=(0.0, 0.0)), None, (-m, side + m, -m, side + m), threads=1,
+                     soil=soil)
+    sim.advance_to(t_end)
+    st = sim.state()
+    pts = np.c_[st["x"][phase == PHASE_SOIL], st["z"][phase == PHASE_SOIL]]
+    return float(cKDTree(pts).query(pts, k=2)[0][:, 1].min() / dx)
+
+
+def test_artificial_stress_still_stops_the_tensile_instability():
+    """Uniform tension (50 kPa): without artificial stress the particles clump within 0.1 s (closest pair 0.61 Δp);
+    with ε = 0.3 from the smoothed stress they keep their spacing (0.90 Δp; 0.79 Δp with R from σ_i itself)."""
+    assert _closest_pair_in_tension(0.0) < 0.7
+    assert _closest_pair_in_tension(0.3) > 0.85
