@@ -13,7 +13,7 @@ the cut at 0.7 H_c built a particle-scale stress scatter of 0.30 c within 0.15 s
 What still moves is the cut's elastic free vibration after the sudden release of its geostatic start (a
 face carrying σ_h = γ z at t = 0): only the artificial viscosity damps it (velocity e-folding in about 2 s
 at α = β = 0.1), so the crest's instantaneous speed is still up to 14 % of its peak after 5 s and 0.7 % at
-10 s, oscillating about a fixed position (by about 0.01 mm). The rest criteria below are on the crest's
+10 s, oscillating about a fixed position (within 0.02 mm after 5 s). The rest criteria below are on the crest's
 position and on its drift (its displacement over half-second windows, many periods of the vibration), which
 is what creep is.
 """
