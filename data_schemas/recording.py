@@ -27,8 +27,10 @@ Name = Annotated[str, pydantic.Field(min_length=1)]
 #: ``V`` has no factor: its ``scale`` and ``offset`` take the reading straight to the SI unit.
 UNIT_TO_SI: dict[str, float | None] = {
     "mm": 1e-3, "m": 1.0, "kPa": 1e3, "Pa": 1.0, "g": 9.80665, "m/s2": 1.0, "%": 1e-2, "1": 1.0,
-    "s": 1.0, "ms": 1e-3, "V": None,
+    "s": 1.0, "ms": 1e-3, "us": 1e-6, "V": None,
 }
+#: Units a data file's time column may be written in.
+TIME_UNITS = ("s", "ms", "us")
 
 TANK_KINDS = ("quick_tank", "shaking_table")
 ELEMENT_KINDS = ("cyclic_simple_shear", "cyclic_triaxial")
@@ -45,7 +47,7 @@ _SENSOR_NAME = {"lvdt": "an LVDT", "pore_pressure": "a pore-pressure sensor", "a
 _STRESS, _STRAIN = ("kPa", "Pa", "V"), ("%", "1", "V")
 #: Element-test channels (contract §2a) and the units each may be written in.
 ELEMENT_CHANNEL_UNITS: dict[str, tuple[str, ...]] = {
-    "time": ("s", "ms"),
+    "time": TIME_UNITS,
     "shear_stress": _STRESS,
     "shear_strain": _STRAIN,
     "deviator_stress": _STRESS,
@@ -180,6 +182,10 @@ class Water(Strict):
     viscosity_pa_s: Positive = 1.0e-3
 
 
+#: Plausibility checks of a sensor that ``skip_checks`` may switch off when the user is right.
+SENSOR_CHECKS = ("header_units", "hydrostatic")
+
+
 class Sensor(_Calibrated):
     """One ``[[sensors]]`` table: a channel of ``file``/``column`` at (x_m, z_m)."""
 
@@ -188,6 +194,7 @@ class Sensor(_Calibrated):
     x_m: float
     z_m: float
     file: Name
+    skip_checks: list[Literal[SENSOR_CHECKS]] = []
 
     @pydantic.model_validator(mode="after")
     def _units_fit_kind(self):
@@ -267,6 +274,13 @@ class Recording(Strict):
         return self
 
 
+class DataFile(Strict):
+    """One ``[files."name"]`` table: how a model test's data file writes its time column."""
+
+    time_column: Name = "time"
+    time_units: Literal[TIME_UNITS] | None = None
+
+
 class TankRecording(Recording):
     """A quick-tank or shaking-table test (contract §2)."""
 
@@ -277,6 +291,11 @@ class TankRecording(Recording):
     sensors: list[Sensor] = []
     video: Video | None = None
     points: list[Point] = []
+    files: dict[str, DataFile] = {}
+
+    def data_file(self, name: str) -> DataFile:
+        """The ``[files."name"]`` table of a data file (the defaults when it has none)."""
+        return self.files.get(name, DataFile())
 
     def _files(self):
         out = [(("sensors", i, "file"), s.file) for i, s in enumerate(self.sensors)]
@@ -313,6 +332,11 @@ class TankRecording(Recording):
                 for key, v, hi in (("x_m", s.x_m, c.length_m), ("z_m", s.z_m, c.height_m)):
                     if not -tol <= v <= hi + tol:
                         problems.append(((table, i, key), f"{what} {s.id!r} lies outside the container (0 to {hi} m)", v))
+        named = {s.file for s in self.sensors} | ({self.motion.file} if isinstance(self.motion, RecordMotion) else set())
+        for name in self.files:
+            if name not in named:
+                known = ", ".join(repr(n) for n in sorted(named)) or "none"
+                problems.append((("files", name), f"no sensor or [motion] reads file {name!r} (files read: {known})", None))
         _fail(problems)
         try:
             check_points(self.video, self.points)

@@ -39,6 +39,19 @@ def to_si(reading, units: str, scale: float | None = None, offset: float | None 
     return out
 
 
+#: How files write the units of ``UNIT_TO_SI`` (lower-cased) → the name test.toml uses.
+_UNIT_SPELLINGS = {
+    **{u.lower(): u for u in UNIT_TO_SI},
+    "m/s^2": "m/s2", "m/s²": "m/s2", "m s-2": "m/s2", "m s^-2": "m/s2", "ms-2": "m/s2", "m.s-2": "m/s2",
+    "µs": "us", "μs": "us", "sec": "s", "volt": "V", "volts": "V", "-": "1",
+}
+
+
+def canonical_units(text: str) -> str | None:
+    """A file's own spelling of a unit (``KPA``, ``m/s^2``, ``µs``) as test.toml writes it; None if unknown."""
+    return _UNIT_SPELLINGS.get(text.strip().lower())
+
+
 def check_time(t, source: str) -> float:
     """Validate a time column (finite, strictly increasing, no gaps) and return its mean sampling rate, Hz."""
     t = np.asarray(t, dtype=np.float64)

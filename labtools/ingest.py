@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from data_schemas.motion import RecordMotion
+from data_schemas.errors import InputError
 from data_schemas.recording import ElementRecording, TankRecording, load_recording
 from data_schemas.variables import attrs
 from labtools import calibrate
@@ -41,14 +42,20 @@ def ingest(folder: str | Path, rate_hz: float | None = None) -> tuple[TankRecord
     return rec, ds
 
 
-def _read_channels(rec, file: str, columns: list[str], time_column: str, header_row=None, log=None, dtype=None):
+def _read_channels(rec, file: str, columns: list[str], time_column: str, header_row=None, log=None, dtype=None,
+                   time_units: str | None = None):
     """Read one file's time and columns (as ``dtype``, default float64); check time and NaN gaps.
-    Returns (t, {column: array}, rate)."""
+    ``time_units`` (default s, as the header's bracketed units must agree) takes the time to seconds.
+    Returns (t, {column: array}, rate, {column: units the file's header or units row gives})."""
     path = rec.path(file)
     opts = {"header_row": header_row} if header_row is not None else {}
     wanted = list(dict.fromkeys([time_column, *columns]))
-    df = read(path, columns=wanted, dtype=dtype, **opts)
+    df = read(path, columns=wanted, dtype=dtype, time_column=time_column, **opts)
+    units = dict(df.attrs.get("units", {}))
     t = df[time_column].to_numpy(dtype=np.float64)
+    if time_units is not None or time_column in units:
+        _check_time_units(rec, file, time_column, time_units, units.get(time_column))
+        t = calibrate.to_si(t, time_units or "s")
     rate = calibrate.check_time(t, f"{path}")
     out = {}
     for col in dict.fromkeys(columns):
@@ -64,8 +71,55 @@ def _read_channels(rec, file: str, columns: list[str], time_column: str, header_
                 out[col] = x.copy()
     if log is not None:
         log.append(("read", dict(file=file, columns=wanted, rows=int(t.size), rate_hz=round(rate, 9),
-                                 start_s=float(t[0]), end_s=float(t[-1]))))
-    return t, out, rate
+                                 start_s=float(t[0]), end_s=float(t[-1]), time_units=time_units or "s")))
+    return t, out, rate, units
+
+
+def _check_time_units(rec, file: str, column: str, declared: str | None, header: str | None) -> None:
+    """The time units test.toml takes (``time_units``, default s) must be those the file's header gives."""
+    found = calibrate.canonical_units(header) if header else None
+    if found is None or found == (declared or "s"):
+        return
+    if found not in ("s", "ms", "us"):
+        raise InputError(f"{rec.path(file)}: time column {column!r} is in {header!r} by its header: "
+                         "a time column is in s, ms or us")
+    said = f'time_units = "{declared}"' if declared else "no time_units (seconds)"
+    raise InputError(f"{rec.path(file)}: time column {column!r} is in {header!r} by its header but test.toml gives "
+                     f'{said}: set [files."{file}"] time_units = "{found}"')
+
+
+#: Files of one recording whose time spans differ by more than this factor: a time column in other units.
+SPAN_RATIO_LIMIT = 100.0
+
+
+def _check_spans(rec, files: dict[str, tuple[np.ndarray, float]]) -> None:
+    """Refuse files whose time spans disagree by orders of magnitude (a logger writing ms as s), unless
+    the longer file declares its ``time_units``."""
+    spans = {f: (float(t[-1] - t[0]), r) for f, (t, r) in files.items()}
+    long_f = max(spans, key=lambda f: spans[f][0])
+    short_f = min(spans, key=lambda f: spans[f][0])
+    (long_s, long_r), (short_s, short_r) = spans[long_f], spans[short_f]
+    ratio = long_s / short_s
+    if ratio <= SPAN_RATIO_LIMIT or rec.data_file(long_f).time_units is not None:
+        return
+    guess = "us" if ratio > 3e4 else "ms"
+    raise InputError(
+        f"{rec.path(long_f)}: its time spans {long_s:.6g} s at {long_r:.6g} Hz but {rec.path(short_f)} spans "
+        f"{short_s:.6g} s at {short_r:.6g} Hz ({ratio:.0f}× shorter): if {long_f!r} writes time in {guess}, "
+        f'set [files."{long_f}"] time_units = "{guess}" in test.toml (time_units = "s" if both are right)')
+
+
+def _check_header_units(rec, sensor, units: dict[str, str]) -> None:
+    """A sensor's ``units`` (without a ``scale``, which may convert) must be those its column's header gives."""
+    header = units.get(sensor.column)
+    if header is None or sensor.scale is not None or "header_units" in sensor.skip_checks:
+        return
+    found = calibrate.canonical_units(header)
+    if found is not None and found != sensor.units:
+        raise InputError(
+            f"{rec.path(sensor.file)}: sensor {sensor.id!r}: test.toml gives units = {sensor.units!r} but the file "
+            f"gives column {sensor.column!r} in {header!r}: set units = {found!r}, or, if the file is wrong, add "
+            f'skip_checks = ["header_units"] to the sensor')
 
 
 def _tank(rec: TankRecording, rate_hz: float | None, log: list) -> xr.Dataset:
@@ -79,8 +133,19 @@ def _tank(rec: TankRecording, rate_hz: float | None, log: list) -> xr.Dataset:
     by_file: dict[str, list] = {}
     for s in rec.sensors:
         by_file.setdefault(s.file, []).append(s)
-    files = {file: _read_channels(rec, file, [s.column for s in sensors], "time", log=log, dtype=LAB_DTYPE)
-             for file, sensors in by_file.items()}
+    files, units = {}, {}  # file → (t, {column: reading}, rate); file → {column: units its header gives}
+    for file, sensors in by_file.items():
+        df = rec.data_file(file)
+        t, cols, r, units[file] = _read_channels(rec, file, [s.column for s in sensors], df.time_column, log=log,
+                                                 dtype=LAB_DTYPE, time_units=df.time_units)
+        files[file] = (t, cols, r)
+        for s in sensors:
+            _check_header_units(rec, s, units[file])
+    if isinstance(rec.motion, RecordMotion):
+        motion = _read_motion(rec, log)
+        _check_spans(rec, {**{f: (t, r) for f, (t, _, r) in files.items()}, rec.motion.file: (motion[0], motion[2])})
+    else:
+        _check_spans(rec, {f: (t, r) for f, (t, _, r) in files.items()})
     rates = [r for _, _, r in files.values()]
     rate = calibrate.target_rate(rates, rate_hz)
     axis = calibrate.common_axis([calibrate.span_at(t, r, rate) for t, _, r in files.values()], rate,
@@ -126,7 +191,9 @@ def _tank(rec: TankRecording, rate_hz: float | None, log: list) -> xr.Dataset:
                                           attrs(name, comment=LAB_DTYPE_NOTE, **extra))
     files.clear()  # the files' columns: free before derive allocates
     if isinstance(rec.motion, RecordMotion):
-        data_vars["motion_displacement"] = ("time", _motion_record(rec, axis, rate, log), attrs("motion_displacement"))
+        t, cols, r = motion
+        record = calibrate.channel_onto(t, calibrate.to_si(cols[rec.motion.column], "mm"), r, axis, rate)
+        data_vars["motion_displacement"] = ("time", record, attrs("motion_displacement"))
     return xr.Dataset(data_vars, coords=coords, attrs={"sampling_rate_hz": rate})
 
 
@@ -138,11 +205,15 @@ def _sensor_table(sensors) -> dict:
     return {f"sensor_{k}": ("sensor", v, attrs(f"sensor_{k}")) for k, v in {**text, **cal}.items()}
 
 
-def _motion_record(rec: TankRecording, axis: np.ndarray, rate: float, log: list) -> np.ndarray:
-    """The [motion] record (mm against its file's time) in m on the axis; held at its end values outside its span."""
-    m = rec.motion
-    t, cols, r = _read_channels(rec, m.file, [m.column], "time", log=log)
-    return calibrate.channel_onto(t, calibrate.to_si(cols[m.column], "mm"), r, axis, rate)
+def _read_motion(rec: TankRecording, log: list) -> tuple[np.ndarray, dict, float]:
+    """The [motion] record's file: (t, {column: mm}, rate); it goes onto the axis held at its end values."""
+    m, df = rec.motion, rec.data_file(rec.motion.file)
+    t, cols, r, units = _read_channels(rec, m.file, [m.column], df.time_column, log=log, time_units=df.time_units)
+    found = calibrate.canonical_units(units[m.column]) if m.column in units else None
+    if found is not None and found != "mm":
+        raise InputError(f"{rec.path(m.file)}: [motion] column {m.column!r} is in {units[m.column]!r} by the file: "
+                         "a motion record is displacement in mm")
+    return t, cols, r
 
 
 def _element(rec: ElementRecording, rate_hz: float | None, log: list) -> xr.Dataset:
@@ -150,7 +221,7 @@ def _element(rec: ElementRecording, rate_hz: float | None, log: list) -> xr.Data
     el = rec.element
     chans = el.channels.declared()
     tch = chans.pop("time")
-    t, cols, rate = _read_channels(rec, el.file, [c.column for c in chans.values()], tch.column,
+    t, cols, rate, _ = _read_channels(rec, el.file, [c.column for c in chans.values()], tch.column,
                                    header_row=el.header_row, log=log)
     t = calibrate.to_si(t, tch.units, tch.scale, tch.offset)
     rate = calibrate.check_time(t, str(rec.path(el.file)))

@@ -37,11 +37,13 @@ for _mod in (csv, mat, tdms):
     register(_mod.NAME, _mod.can_read, _mod.read)
 
 
-def read(path: str | Path, dtype=None, **opts) -> pd.DataFrame:
+def read(path: str | Path, dtype=None, time_column: str = "time", **opts) -> pd.DataFrame:
     """Read a data file into a DataFrame; ``opts`` go to the format's reader (e.g. ``columns``, ``header_row``).
 
-    ``dtype`` (e.g. float32 for long records) is the type of every column but ``time``, which stays
-    float64; a reader that takes ``dtype`` reads straight into it, the others' columns are cast.
+    Columns are named as requested (``PPT1`` for a header ``PPT1 [kPa]``); where the file gives a
+    column's units (in brackets or a units row), ``df.attrs["units"]`` maps its name to them.
+    ``dtype`` (e.g. float32 for long records) is the type of every column but ``time_column``, which
+    stays float64; a reader that takes ``dtype`` reads straight into it, the others' columns are cast.
     """
     path = Path(path)
     if not path.is_file():
@@ -59,7 +61,7 @@ def read(path: str | Path, dtype=None, **opts) -> pd.DataFrame:
             if "dtype" in params:
                 return reader.read(path, dtype=dtype, **opts)
             df = reader.read(path, **opts)
-            return df.astype({c: dtype for c in df.columns if str(c).lower() != "time"})
+            return df.astype({c: dtype for c in df.columns if str(c).lower() not in ("time", time_column.lower())})
     names = ", ".join(r.name for r in READERS)
     raise InputError(f"{path}: unknown data file format {path.suffix!r} (readers: {names})")
 

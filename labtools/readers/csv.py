@@ -3,7 +3,9 @@
 Comma, tab or semicolon (then a decimal comma is understood), found from the column-name row;
 ``#`` comment lines anywhere; an optional free-text preamble before the column names (give
 ``header_row``, 1-based); a units row under the names and footer lines are skipped; CRLF line
-ends; names with spaces and brackets (``Shear Stress [kPa]``) are kept as written, trimmed.
+ends; names with spaces and brackets (``Shear Stress [kPa]``) are kept as written, trimmed, and a
+requested ``PPT1`` finds ``PPT1 [kPa]``. The units a column's header brackets or the units row give
+are in ``df.attrs["units"]``.
 """
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from data_schemas.errors import InputError
-from labtools.readers.columns import require_columns
+from labtools.readers.columns import resolve_columns, split_units
 
 NAME = "csv"
 SUFFIXES = (".csv", ".tsv", ".txt", ".dat", ".asc")
@@ -74,17 +76,22 @@ def _preamble_hint(path: Path, encoding: str, columns: list[str], after: int, li
     return ""
 
 
-def _drop_text_rows(df: pd.DataFrame) -> pd.DataFrame:
+def _drop_text_rows(df: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, str]]:
     """Without the rows at the table's start or end that hold no number at all: a units row under the
-    column names (``s  kPa  %``), an ``End of test`` footer. Text inside the table stays an error."""
+    column names (``s  kPa  %``), an ``End of test`` footer. Text inside the table stays an error.
+    Also returns the units row's text per column (empty when the table starts with numbers)."""
     if all(df[c].dtype.kind in "fiu" for c in df.columns):
-        return df
+        return df, {}
     has_number = np.zeros(len(df), dtype=bool)
     for c in df.columns:
         col = df[c] if df[c].dtype.kind in "fiu" else pd.to_numeric(df[c], errors="coerce")
         has_number |= col.notna().to_numpy()
     rows = np.flatnonzero(has_number)
-    return df.iloc[rows[0]:rows[-1] + 1] if rows.size else df
+    if not rows.size:
+        return df, {}
+    units = {} if rows[0] == 0 else {c: str(v).strip().strip("[]()").strip() for c, v in df.iloc[0].items()
+                                     if isinstance(v, str) and v.strip()}
+    return df.iloc[rows[0]:rows[-1] + 1], units
 
 
 def _separator(header: str) -> str:
@@ -108,7 +115,7 @@ def read(path: Path, columns: list[str] | None = None, header_row: int | None = 
     if "" in names:
         raise InputError(f"{path}: line {idx + 1}: column {names.index('') + 1} of the column-name row has no name")
     try:
-        require_columns(pd.DataFrame(columns=names), columns, path)
+        found = resolve_columns(names, columns, path) if columns else {n: n for n in names}
     except InputError as exc:
         raise InputError(f"{exc}{_preamble_hint(path, encoding, columns, idx)}") from None
     decimal = "," if sep == ";" and "," in _first_data_line(path, encoding, idx) else "."  # European software
@@ -123,8 +130,9 @@ def read(path: Path, columns: list[str] | None = None, header_row: int | None = 
     if not set(names) <= set(df.columns):
         raise InputError(f"{path}: line {idx + 1}: the column-name row does not parse into its names "
                          "(a '#' in a name starts a comment)")
-    df = _drop_text_rows(df)
-    df = df[list(columns) if columns else names]
+    df, units_row = _drop_text_rows(df)
+    units = {want: split_units(name)[1] or units_row.get(name) for want, name in found.items()}
+    df = df[list(found.values())].set_axis(list(found), axis=1)
     for col in df.columns:
         if df[col].dtype.kind not in "fiu":
             num = pd.to_numeric(df[col], errors="coerce")
@@ -135,4 +143,5 @@ def read(path: Path, columns: list[str] | None = None, header_row: int | None = 
             df[col] = num
     df = df.astype(np.float64)
     df.attrs["source"] = str(path)
+    df.attrs["units"] = {c: u for c, u in units.items() if u}
     return df

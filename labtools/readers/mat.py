@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from data_schemas.errors import InputError
-from labtools.readers.columns import require_columns
+from labtools.readers.columns import resolve_columns
 
 NAME = "mat"
 
@@ -31,8 +31,8 @@ def read(path: Path, columns: list[str] | None = None) -> pd.DataFrame:
     if not vectors:
         raise InputError(f"{path}: no numeric vectors in the file")
     df = pd.DataFrame({k: pd.Series(v.astype(np.float64)) for k, v in vectors.items()})
-    require_columns(df, columns, path)
     if columns:
-        df = df[list(columns)]
+        found = resolve_columns(list(df.columns), columns, path)
+        df = df[[found[c] for c in columns]].set_axis(list(columns), axis=1)
     df.attrs["source"] = str(path)
     return df

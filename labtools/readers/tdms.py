@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from data_schemas.errors import InputError
-from labtools.readers.columns import require_columns
+from labtools.readers.columns import resolve_columns
 
 NAME = "tdms"
 
@@ -54,18 +54,17 @@ def _read(tdms, path: Path, columns, group, dtype) -> pd.DataFrame:
     named = {(c.name if counts[c.name] == 1 else f"{g}/{c.name}"): c for g, c in chans}
     has_time = any(k.lower() == "time" for k in named)
     have = list(named) + ([] if has_time else ["time"])
-    require_columns(pd.DataFrame(columns=have), columns, path)
-    wanted = list(columns) if columns else have
+    found = resolve_columns(have, columns, path) if columns else {c: c for c in have}
     data = {}
-    for name in wanted:
+    for want, name in found.items():
         if name in named:
-            kind = np.float64 if name.lower() == "time" else dtype
-            data[name] = np.asarray(named[name][:], dtype=kind)
+            kind = np.float64 if want.lower() == "time" else dtype
+            data[want] = np.asarray(named[name][:], dtype=kind)
         else:  # the waveform time track
             first = chans[0][1]
             if "wf_increment" not in first.properties:
                 raise InputError(f"{path}: no 'time' channel and no waveform timing (wf_increment) to make one")
-            data[name] = first.time_track()
+            data[want] = first.time_track()
     if len({v.size for v in data.values()}) == 1:
         df = pd.DataFrame(data, copy=False)  # no copy of long records
     else:
