@@ -10,3 +10,7 @@ class InputError(Exception):
 
     def __init__(self, message: str):
         super().__init__(" ".join(str(message).split()))
+
+
+class InputWarning(UserWarning):
+    """Input that is processed but likely not what the user meant; the CLI prints it as one line."""

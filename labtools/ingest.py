@@ -15,7 +15,7 @@ import xarray as xr
 
 from data_schemas.motion import RecordMotion
 from data_schemas.errors import InputError
-from data_schemas.recording import ElementRecording, TankRecording, load_recording
+from data_schemas.recording import TIME_UNITS, ElementRecording, TankRecording, load_recording
 from data_schemas.variables import attrs
 from labtools import calibrate
 from labtools.history import add_history
@@ -45,17 +45,18 @@ def ingest(folder: str | Path, rate_hz: float | None = None) -> tuple[TankRecord
 def _read_channels(rec, file: str, columns: list[str], time_column: str, header_row=None, log=None, dtype=None,
                    time_units: str | None = None):
     """Read one file's time and columns (as ``dtype``, default float64); check time and NaN gaps.
-    ``time_units`` (default s, as the header's bracketed units must agree) takes the time to seconds.
-    Returns (t, {column: array}, rate, {column: units the file's header or units row gives})."""
+    ``time_units`` (which the header's bracketed units must agree with) takes the time to seconds; None
+    leaves the time as written, for a caller that calibrates it. Returns (t, {column: array}, rate,
+    {column: units the file's header or units row gives})."""
     path = rec.path(file)
     opts = {"header_row": header_row} if header_row is not None else {}
     wanted = list(dict.fromkeys([time_column, *columns]))
     df = read(path, columns=wanted, dtype=dtype, time_column=time_column, **opts)
     units = dict(df.attrs.get("units", {}))
     t = df[time_column].to_numpy(dtype=np.float64)
-    if time_units is not None or time_column in units:
+    if time_units is not None:
         _check_time_units(rec, file, time_column, time_units, units.get(time_column))
-        t = calibrate.to_si(t, time_units or "s")
+        t = calibrate.to_si(t, time_units)
     rate = calibrate.check_time(t, f"{path}")
     out = {}
     for col in dict.fromkeys(columns):
@@ -71,21 +72,21 @@ def _read_channels(rec, file: str, columns: list[str], time_column: str, header_
                 out[col] = x.copy()
     if log is not None:
         log.append(("read", dict(file=file, columns=wanted, rows=int(t.size), rate_hz=round(rate, 9),
-                                 start_s=float(t[0]), end_s=float(t[-1]), time_units=time_units or "s")))
+                                 start_s=float(t[0]), end_s=float(t[-1]),
+                                 **({"time_units": time_units} if time_units else {}))))
     return t, out, rate, units
 
 
-def _check_time_units(rec, file: str, column: str, declared: str | None, header: str | None) -> None:
+def _check_time_units(rec, file: str, column: str, taken: str, header: str | None) -> None:
     """The time units test.toml takes (``time_units``, default s) must be those the file's header gives."""
     found = calibrate.canonical_units(header) if header else None
-    if found is None or found == (declared or "s"):
+    if found is None or found == taken:
         return
-    if found not in ("s", "ms", "us"):
+    if found not in TIME_UNITS:
         raise InputError(f"{rec.path(file)}: time column {column!r} is in {header!r} by its header: "
-                         "a time column is in s, ms or us")
-    said = f'time_units = "{declared}"' if declared else "no time_units (seconds)"
-    raise InputError(f"{rec.path(file)}: time column {column!r} is in {header!r} by its header but test.toml gives "
-                     f'{said}: set [files."{file}"] time_units = "{found}"')
+                         f"a time column is in {', '.join(TIME_UNITS)}")
+    raise InputError(f"{rec.path(file)}: time column {column!r} is in {header!r} by its header but test.toml takes "
+                     f'it in {taken}: set [files."{file}"] time_units = "{found}"')
 
 
 #: Files of one recording whose time spans differ by more than this factor: a time column in other units.
@@ -137,7 +138,7 @@ def _tank(rec: TankRecording, rate_hz: float | None, log: list) -> xr.Dataset:
     for file, sensors in by_file.items():
         df = rec.data_file(file)
         t, cols, r, units[file] = _read_channels(rec, file, [s.column for s in sensors], df.time_column, log=log,
-                                                 dtype=LAB_DTYPE, time_units=df.time_units)
+                                                 dtype=LAB_DTYPE, time_units=df.time_units or "s")
         files[file] = (t, cols, r)
         for s in sensors:
             _check_header_units(rec, s, units[file])
@@ -208,7 +209,8 @@ def _sensor_table(sensors) -> dict:
 def _read_motion(rec: TankRecording, log: list) -> tuple[np.ndarray, dict, float]:
     """The [motion] record's file: (t, {column: mm}, rate); it goes onto the axis held at its end values."""
     m, df = rec.motion, rec.data_file(rec.motion.file)
-    t, cols, r, units = _read_channels(rec, m.file, [m.column], df.time_column, log=log, time_units=df.time_units)
+    t, cols, r, units = _read_channels(rec, m.file, [m.column], df.time_column, log=log,
+                                       time_units=df.time_units or "s")
     found = calibrate.canonical_units(units[m.column]) if m.column in units else None
     if found is not None and found != "mm":
         raise InputError(f"{rec.path(m.file)}: [motion] column {m.column!r} is in {units[m.column]!r} by the file: "

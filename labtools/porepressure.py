@@ -4,6 +4,8 @@ Pure functions on arrays (time along the last axis) and the sampling rate ``fs``
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from labtools.signal import as_floats, window_mean
@@ -15,6 +17,21 @@ LIQUEFACTION_THRESHOLD = 0.95
 def hydrostatic_reference(pressure, fs: float, end_s: float, start_s: float = 0.0) -> np.ndarray:
     """Initial (hydrostatic) reading of each transducer: its mean over the pre-shaking window [start_s, end_s)."""
     return window_mean(pressure, fs, start_s, end_s)
+
+
+def hydrostatic_pressure(z, water_level: float, water_density: float = 1000.0, g: float = G) -> np.ndarray:
+    """Water pressure at rest (Pa) at heights z under a free water surface at ``water_level``; 0 above it."""
+    return water_density * g * np.clip(water_level - np.asarray(z, dtype=np.float64), 0.0, None)
+
+
+def units_factor(reading: float, expected: float, tolerance: float = 0.2) -> int:
+    """k where ``reading`` is 10**k times ``expected`` within ``tolerance`` in log10, for 1 <= |k| <= 3
+    (a transducer read in the wrong units or scale); 0 otherwise, or when either is not positive."""
+    if not (reading > 0 and expected > 0):
+        return 0
+    lg = math.log10(reading / expected)
+    k = round(lg)
+    return k if 1 <= abs(k) <= 3 and abs(lg - k) <= tolerance else 0
 
 
 def excess_pore_pressure(pressure, reference, out: np.ndarray | None = None) -> np.ndarray:

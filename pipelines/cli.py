@@ -9,8 +9,9 @@ import importlib
 import pkgutil
 import sys
 import traceback
+import warnings
 
-from data_schemas.errors import InputError
+from data_schemas.errors import InputError, InputWarning
 
 # Order in ``pipeline --help``; verbs not listed here follow alphabetically.
 ORDER = ["ingest", "track", "process", "scene", "simulate", "compare", "simulate-and-compare", "demo", "schema"]
@@ -44,13 +45,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _input_warnings_on_one_line(verb: str, fallback):
+    """A ``warnings.showwarning``: an ``InputWarning`` as one line on stderr, any other as ``fallback`` shows it."""
+    def show(message, category, *rest, **kw):
+        if issubclass(category, InputWarning):
+            print(f"pipeline {verb}: warning: {message}", file=sys.stderr)
+        else:
+            fallback(message, category, *rest, **kw)
+    return show
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help (0) or a usage error (2, one line already printed)
         return int(exc.code or 0)
     try:
-        code = args._run(args)
+        with warnings.catch_warnings():  # restores showwarning and the filters when the verb is done
+            warnings.simplefilter("always", InputWarning)
+            warnings.showwarning = _input_warnings_on_one_line(args.verb, warnings.showwarning)
+            code = args._run(args)
     except InputError as exc:
         print(f"pipeline {args.verb}: error: {exc}", file=sys.stderr)
         return 2

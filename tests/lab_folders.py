@@ -35,7 +35,7 @@ def toml_text(data: dict, prefix: str = "") -> str:
             lines.append(f"{_key(k)} = {_value(v)}")
     out = "\n".join(lines) + ("\n" if lines else "")
     for k, v, many in tables:
-        name = f"{prefix}.{k}" if prefix else k
+        name = f"{prefix}.{_key(k)}" if prefix else _key(k)
         for item in (v if many else [v]):
             out += f"\n[[{name}]]\n" if many else f"\n[{name}]\n"
             out += toml_text(item, name)
