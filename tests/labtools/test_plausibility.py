@@ -220,3 +220,21 @@ def test_the_example_goes_through_process_silently(tmp_path, capsys):
         warnings.simplefilter("error")
         ds = _silent_process(example, tmp_path, capsys)
     assert ds.settlement.isel(time=-1) == pytest.approx(0.030, abs=0.003)
+
+
+def test_a_motion_record_in_milliseconds(tmp_path):
+    folder = tmp_path / "rec"
+    tank_folder(folder, [sensor("A1", "accelerometer", "acc.csv")],
+                motion={"kind": "record", "file": "motion.csv", "column": "disp"})
+    t = np.arange(2001) / 200.0
+    _text(folder / "acc.csv", "time,A1", np.column_stack([t, 0.1 * np.sin(2 * np.pi * t)]))
+    _text(folder / "motion.csv", "time,disp [mm]", np.column_stack([t * 1000.0, 5.0 * np.sin(2 * np.pi * t)]))
+    with pytest.raises(InputError, match=r'motion.csv: its time spans 10000 s .* set \[files."motion.csv"\] time_units = "ms"'):
+        ingest(folder)
+    with (folder / "test.toml").open("a") as fh:
+        fh.write("\n" + toml_text({"files": {"motion.csv": {"time_units": "ms"}}}))
+    _, raw = ingest(folder)
+    np.testing.assert_allclose(raw.motion_displacement.values, 5e-3 * np.sin(2 * np.pi * raw.time.values), atol=1e-9)
+    (folder / "motion.csv").write_text((folder / "motion.csv").read_text().replace("disp [mm]", "disp [m]"))
+    with pytest.raises(InputError, match=r"\[motion\] column 'disp' is in 'm' by the file: a motion record is displacement in mm"):
+        ingest(folder)
