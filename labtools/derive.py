@@ -283,7 +283,7 @@ def _check_at_rest(recording, ids, x, z, refs, sig, t_pre: float) -> None:
             raise InputError(
                 f"{source}: sensor {sid!r}: at rest (0 to {t_pre:.3g} s) it reads {float(ref):.4g} Pa but the water "
                 f"above it (level_m = {water.level_m} m, z_m = {zk} m) gives {float(exp):.4g} Pa, "
-                f"{10.0 ** k:g}x that: check its units and scale, or, if the reading is right, add "
+                f"{10.0 ** k:g}× that: check its units and scale, or, if the reading is right, add "
                 'skip_checks = ["hydrostatic"] to the sensor')
         if not s0 > 0:
             zs = recording.soil.surface_z(float(xk))

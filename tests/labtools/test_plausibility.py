@@ -151,7 +151,7 @@ def test_an_unknown_skip_check_is_refused(tmp_path, capsys):
 
 # --- pore-pressure transducers at rest -------------------------------------------------------------------
 
-@pytest.mark.parametrize("kpa_scale, units, factor", [(1.0, "Pa", "0.001x"), (10.0, "kPa", "10x")])
+@pytest.mark.parametrize("kpa_scale, units, factor", [(1.0, "Pa", "0.001×"), (10.0, "kPa", "10×")])
 def test_at_rest_reading_units_off(tmp_path, capsys, kpa_scale, units, factor):
     folder = _two_loggers(tmp_path, pp_kpa_scale=kpa_scale, pp_units=units)
     err = _refused(folder, tmp_path, capsys, "process")
