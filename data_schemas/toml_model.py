@@ -4,8 +4,11 @@ One home for the 'file, table, key, what was expected' wording used by ``test.to
 """
 from __future__ import annotations
 
+import difflib
 import re
 import tomllib
+import types
+import typing
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -22,14 +25,19 @@ class Strict(pydantic.BaseModel):
     model_config = pydantic.ConfigDict(extra="forbid", frozen=True)
 
 
-def _location(loc: tuple[Any, ...]) -> str:
-    """('soil', 'surface', 2, 0) -> '[soil] surface[2][0]'; ('sensors', 1, 'id') -> '[[sensors]] #2 id'."""
+#: at most this many problems are listed in the one message; beyond it the first and a count
+LISTED = 3
+
+
+def _location(loc: tuple[Any, ...], data: Any = None) -> str:
+    """('soil', 'surface', 2, 0) -> '[soil] surface[2][0]'; ('sensors', 1, 'id') -> '[[sensors]] #2 id',
+    or "[[sensors]] 'P2' id" when ``data`` gives that table a unique ``id``."""
     parts = [p for p in loc if not (isinstance(p, str) and p.startswith("function-"))]
     if not parts:
         return "(top level)"
     head, rest = parts[0], parts[1:]
     if rest and isinstance(rest[0], int):
-        table = f"[[{head}]] #{rest[0] + 1}"
+        table = f"[[{head}]] {_item_name(data, head, rest[0])}"
         rest = rest[1:]
     else:
         table = f"[{head}]" if rest else str(head)
@@ -37,6 +45,17 @@ def _location(loc: tuple[Any, ...]) -> str:
     for p in rest:
         keys += f"[{p}]" if isinstance(p, int) else (f".{p}" if keys else str(p))
     return f"{table} {keys}".strip()
+
+
+def _item_name(data: Any, table: str, index: int) -> str:
+    """An array-of-tables entry by its ``id`` where the input gives it one no other entry shares, else '#n'."""
+    items = data.get(table) if isinstance(data, dict) else None
+    if isinstance(items, list) and index < len(items) and isinstance(items[index], dict):
+        ids = [item.get("id") if isinstance(item, dict) else None for item in items]
+        own = ids[index]
+        if isinstance(own, str) and own and ids.count(own) == 1:
+            return repr(own)
+    return f"#{index + 1}"
 
 
 def _data_path(loc: tuple[Any, ...], data: Any, names_key: bool) -> tuple[Any, ...]:
@@ -56,12 +75,45 @@ def _data_path(loc: tuple[Any, ...], data: Any, names_key: bool) -> tuple[Any, .
     return tuple(kept)
 
 
-def format_validation_error(source: str, err: pydantic.ValidationError, data: Any = None) -> str:
-    """The first problem of a pydantic error as 'source: [table] key: message (got ...)'."""
-    e = err.errors(include_url=False)[0]
+def _types(tp: Any) -> list[Any]:
+    """The types a value of annotation ``tp`` may take (Annotated, Optional and unions unwrapped)."""
+    origin = typing.get_origin(tp)
+    if origin is typing.Annotated:
+        return _types(typing.get_args(tp)[0])
+    if origin in (typing.Union, types.UnionType):
+        return [t for arg in typing.get_args(tp) for t in _types(arg)]
+    return [tp]
+
+
+def _keys_at(model: Any, loc: tuple[Any, ...]) -> set[str]:
+    """The keys the schema allows in the table at pydantic location ``loc`` (union tags in it are skipped)."""
+    nodes = _types(model)
+    for part in loc:
+        step = []
+        for tp in nodes:
+            origin, args = typing.get_origin(tp), typing.get_args(tp)
+            if isinstance(part, int) and origin in (list, tuple) and args:
+                step += _types(args[0])
+            elif isinstance(part, str) and origin is dict and len(args) == 2:
+                step += _types(args[1])
+            elif isinstance(tp, type) and issubclass(tp, pydantic.BaseModel) and part in tp.model_fields:
+                step += _types(tp.model_fields[part].annotation)
+        nodes = step or nodes  # a part that is no field (a union tag such as 'harmonic') leaves the table as it is
+    return {name for tp in nodes if isinstance(tp, type) and issubclass(tp, pydantic.BaseModel)
+            for name in tp.model_fields}
+
+
+def _problem(e: dict, data: Any, model: Any) -> tuple[str, str | None]:
+    """One pydantic error as '[table] key: message (got ...)', and the key an unknown key is taken to mean."""
     msg = re.sub(r"^(Value|Assertion) error, ", "", e["msg"])
+    loc = tuple(e["loc"])
+    meant = None
     if e["type"] == "extra_forbidden":
-        msg = "unknown key (check its spelling)"
+        table = isinstance(e.get("input"), dict)
+        near = difflib.get_close_matches(str(loc[-1]), sorted(_keys_at(model, loc[:-1])), n=1) if model else []
+        meant = near[0] if near else None
+        what = "unknown table" if table else "unknown key"
+        msg = f"{what} (did you mean {f'[{meant}]' if table else repr(meant)}?)" if meant else f"{what} (check its spelling)"
     elif e["type"] == "missing":
         msg = "required key is missing"
     got = ""
@@ -69,11 +121,31 @@ def format_validation_error(source: str, err: pydantic.ValidationError, data: An
         val = e["input"]
         if not isinstance(val, dict | list):
             got = f" (got {val!r})"
-    more = len(err.errors()) - 1
-    tail = f" [and {more} more problem{'s' if more > 1 else ''}]" if more else ""
     names_key = e["type"] in ("missing", "extra_forbidden")
-    loc = tuple(e["loc"]) if data is None else _data_path(tuple(e["loc"]), data, names_key)
-    return f"{source}: {_location(loc)}: {msg}{got}{tail}"
+    where = loc if data is None else _data_path(loc, data, names_key)
+    return f"{_location(where, data)}: {msg}{got}", meant
+
+
+def format_validation_error(source: str, err: pydantic.ValidationError, data: Any = None, model: Any = None) -> str:
+    """A pydantic error as 'source: [table] key: message (got ...)', the root cause first.
+
+    Unknown keys (typos) come first, with the nearest key ``model`` allows; a required key that a typo's
+    suggestion names is not reported again. Up to ``LISTED`` problems are listed, joined by '; '."""
+    errors = err.errors(include_url=False)
+    errors.sort(key=lambda e: e["type"] != "extra_forbidden")  # stable: pydantic's order otherwise
+    problems, meant = [], set()
+    for e in errors:
+        loc = tuple(e["loc"])
+        if e["type"] == "missing" and (loc[:-1], loc[-1]) in meant:
+            continue
+        text, key = _problem(e, data, model)
+        if key is not None:
+            meant.add((loc[:-1], key))
+        problems.append(text)
+    if len(problems) <= LISTED:
+        return f"{source}: {'; '.join(problems)}"
+    more = len(problems) - 1
+    return f"{source}: {problems[0]} [and {more} more problems]"
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
@@ -95,7 +167,7 @@ def validate(model: type[M], data: dict[str, Any], source: str, context: dict | 
     try:
         return model.model_validate(data, context=context)
     except pydantic.ValidationError as exc:
-        raise InputError(format_validation_error(source, exc, data)) from None
+        raise InputError(format_validation_error(source, exc, data, model)) from None
 
 
 def load(model: type[M], path: str | Path, context: dict | None = None) -> M:

@@ -32,14 +32,14 @@ def _folder(tmp_path, pp_text=PP, **sensor_kw):
 
 
 BAD = {
-    "missing file": (dict(file="nothere.csv"), PP, "test.toml: [[sensors]] #1 file: file 'nothere.csv' not found"),
+    "missing file": (dict(file="nothere.csv"), PP, "test.toml: [[sensors]] 'P1' file: file 'nothere.csv' not found"),
     "missing column": (dict(column="P9"), PP, "pp.csv: column 'P9' not found (the file has 'time', 'P1')"),
     "no time column": ({}, "t,P1\n0,1\n1,2\n", "pp.csv: column 'time' not found"),
-    "unknown unit": (dict(units="psi"), PP, "test.toml: [[sensors]] #1 units: unknown unit"),
+    "unknown unit": (dict(units="psi"), PP, "test.toml: [[sensors]] 'P1' units: unknown unit"),
     "non-monotonic time": ({}, "time,P1\n0.0,1\n0.2,1\n0.1,1\n0.3,1\n", "pp.csv: column 'time' goes backwards (not monotonic) at data row 3"),
     "duplicated time": ({}, "time,P1\n0.0,1\n0.1,1\n0.1,1\n0.2,1\n", "pp.csv: column 'time' is duplicated at data row 3"),
     "NaN gap": ({}, "time,P1\n0.0,1\n0.1,\n0.2,nan\n0.3,1\n", "pp.csv: column 'P1' has 2 missing value(s) (NaN gaps), first at time 0.1 s"),
-    "sensor outside": (dict(x=0.9), PP, "test.toml: [[sensors]] #1 x_m: sensor 'P1' lies outside the container (0 to 0.5 m) (got 0.9)"),
+    "sensor outside": (dict(x=0.9), PP, "test.toml: [[sensors]] 'P1' x_m: sensor 'P1' lies outside the container (0 to 0.5 m) (got 0.9)"),
     "extra field": ({}, "time,P1\n0.0,1\n0.1,1,5\n", "pp.csv: cannot parse the table below line 1: Error tokenizing data. C error: Expected 2 fields in line 3, saw 3"),
     "not a number": ({}, "time,P1\n0.0,1\n0.1,1O\n", "pp.csv: column 'P1': '1O' is not a number (data row 2)"),
 }
@@ -145,7 +145,7 @@ def test_console_script_bad_and_good(tmp_path):
     out = tmp_path / "raw.nc"
     r = subprocess.run([str(PIPELINE), "ingest", str(folder), "--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 2
-    assert r.stderr.strip().count("\n") == 0 and "[[sensors]] #1 z_m: sensor 'P1' lies outside the container" in r.stderr
+    assert r.stderr.strip().count("\n") == 0 and "[[sensors]] 'P1' z_m: sensor 'P1' lies outside the container" in r.stderr
     assert not out.exists()
     rec = tmp_path / "example"
     shutil.copytree(EXAMPLE, rec)

@@ -33,6 +33,8 @@ def test_simulate_writes_sim_nc_and_prints_a_summary(tmp_path, capsys):
     [
         (("dx_m = 0.02", "dx_m = -1"), [], "[resolution] dx_m: Input should be greater than 0"),
         (("[run]", "[run]\nt_end = 1"), [], "[run] t_end: unknown key"),
+        (("t_end_s", "t_ned_s"), [], "[run] t_ned_s: unknown key (did you mean 't_end_s'?)"),
+        (("[water]", "[watre]"), [], "watre: unknown table (did you mean [water]?)"),
         (None, ["--dx", "abc"], "--dx: expected a number, got 'abc'"),
         (None, ["--t-end", "0"], "--t-end: must be positive"),
         (None, ["--resume"], "--resume: no checkpoint"),

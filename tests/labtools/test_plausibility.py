@@ -146,7 +146,7 @@ def test_skip_header_units_when_the_file_is_wrong(tmp_path):
 def test_an_unknown_skip_check_is_refused(tmp_path, capsys):
     folder = _two_loggers(tmp_path, skip_checks=["units"])
     err = _refused(folder, tmp_path, capsys)
-    assert "[[sensors]] #2 skip_checks[0]" in err, err
+    assert "[[sensors]] 'P1' skip_checks[0]" in err, err
 
 
 # --- pore-pressure transducers at rest -------------------------------------------------------------------

@@ -67,14 +67,14 @@ def test_table_mistakes_name_table_and_key(tmp_path, change, expected):
 
 
 @pytest.mark.parametrize("bad, expected", [
-    (dict(units="psi"), "[[sensors]] #1 units: unknown unit (expected one of kPa, Pa, V) (got 'psi')"),
-    (dict(units="mm"), "[[sensors]] #1 units: does not fit a pore-pressure sensor (expected one of kPa, Pa, V) (got 'mm')"),
-    (dict(units="V", scale=10.0), "[[sensors]] #1 units: 'V' needs both scale and offset to take the reading to SI (offset is missing)"),
-    (dict(scale=0.0), "[[sensors]] #1 scale: scale = 0 would erase the channel"),
-    (dict(x=0.7), "[[sensors]] #1 x_m: sensor 'P1' lies outside the container (0 to 0.5 m) (got 0.7)"),
-    (dict(z=-0.1), "[[sensors]] #1 z_m: sensor 'P1' lies outside the container (0 to 0.6 m) (got -0.1)"),
-    (dict(file="missing.csv"), "[[sensors]] #1 file: file 'missing.csv' not found"),
-    (dict(kind="thermometer", units="kPa"), "[[sensors]] #1 kind: Input should be 'lvdt', 'pore_pressure' or 'accelerometer'"),
+    (dict(units="psi"), "[[sensors]] 'P1' units: unknown unit (expected one of kPa, Pa, V) (got 'psi')"),
+    (dict(units="mm"), "[[sensors]] 'P1' units: does not fit a pore-pressure sensor (expected one of kPa, Pa, V) (got 'mm')"),
+    (dict(units="V", scale=10.0), "[[sensors]] 'P1' units: 'V' needs both scale and offset to take the reading to SI (offset is missing)"),
+    (dict(scale=0.0), "[[sensors]] 'P1' scale: scale = 0 would erase the channel"),
+    (dict(x=0.7), "[[sensors]] 'P1' x_m: sensor 'P1' lies outside the container (0 to 0.5 m) (got 0.7)"),
+    (dict(z=-0.1), "[[sensors]] 'P1' z_m: sensor 'P1' lies outside the container (0 to 0.6 m) (got -0.1)"),
+    (dict(file="missing.csv"), "[[sensors]] 'P1' file: file 'missing.csv' not found"),
+    (dict(kind="thermometer", units="kPa"), "[[sensors]] 'P1' kind: Input should be 'lvdt', 'pore_pressure' or 'accelerometer'"),
 ])
 def test_sensor_mistakes(tmp_path, bad, expected):
     kw = dict(kind="pore_pressure", file="a.csv")
@@ -85,6 +85,32 @@ def test_sensor_mistakes(tmp_path, bad, expected):
     assert expected in msg, msg
 
 
+@pytest.mark.parametrize("old, new, expected", [
+    ("frequency_hz = ", "frequncy_hz = ", "test.toml: [motion] frequncy_hz: unknown key (did you mean 'frequency_hz'?)"),
+    ("[motion]", "[motoin]", "test.toml: motoin: unknown table (did you mean [motion]?)"),
+])
+def test_a_misspelt_key_is_the_root_cause_with_the_nearest_key(tmp_path, old, new, expected):
+    folder = _folder(tmp_path)
+    (folder / "test.toml").write_text((folder / "test.toml").read_text().replace(old, new, 1))
+    msg = _error(folder)
+    assert expected in msg and "missing" not in msg and "more problem" not in msg, msg
+
+
+def test_a_few_problems_are_all_listed(tmp_path):
+    sensors = [sensor("P1", "pore_pressure", "a.csv", units="psi"), sensor("L1", "lvdt", "a.csv", z=0.4, scale=0.0)]
+    msg = _error(_folder(tmp_path, sensors=sensors, soil={"relative_density": 37.0}))
+    parts = msg.split("; ")
+    assert len(parts) == 3, msg
+    assert "[soil] relative_density: Input should be less than or equal to 1" in parts[0]
+    assert parts[1].startswith("[[sensors]] 'P1' units: unknown unit") and parts[2].startswith("[[sensors]] 'L1' scale:"), msg
+
+
+def test_many_problems_give_the_first_and_a_count(tmp_path):
+    bad = {"relative_density": 37.0, "e_min": -1.0, "e_max": -1.0, "specific_gravity": 9.0}
+    msg = _error(_folder(tmp_path, soil=bad))
+    assert "; " not in msg and msg.endswith("more problems]"), msg
+
+
 def test_duplicate_sensor_id(tmp_path):
     msg = _error(_folder(tmp_path, sensors=[sensor("P1", "pore_pressure", "a.csv"), sensor("P1", "lvdt", "a.csv", column="L1")]))
     assert "[[sensors]] #2 id: sensor id 'P1' is declared more than once" in msg
@@ -92,7 +118,7 @@ def test_duplicate_sensor_id(tmp_path):
 
 def test_second_sensor_outside_names_its_id(tmp_path):
     sensors = [sensor("L1", "lvdt", "a.csv", z=0.4), sensor("P1", "pore_pressure", "a.csv", x=0.25, z=0.65)]
-    assert "[[sensors]] #2 z_m: sensor 'P1' lies outside the container" in _error(_folder(tmp_path, sensors=sensors))
+    assert "[[sensors]] 'P1' z_m: sensor 'P1' lies outside the container" in _error(_folder(tmp_path, sensors=sensors))
 
 
 def test_points_need_a_video(tmp_path):
@@ -180,7 +206,7 @@ def test_video_and_points(tmp_path):
     assert "[[points]] #1 line: 'blue' is not a [[video.lines]] id (declared: red)" in _error(bad)
     out = _folder(tmp_path / "c", video=VIDEO, points=[{"id": "G1", "x_m": 0.8, "z_m": 0.3, "line": "red"}])
     (out / "side.mp4").write_bytes(b"\0")
-    assert "[[points]] #1 x_m: point 'G1' lies outside the container (0 to 0.5 m) (got 0.8)" in _error(out)
+    assert "[[points]] 'G1' x_m: point 'G1' lies outside the container (0 to 0.5 m) (got 0.8)" in _error(out)
 
 
 def test_video_start_s_defaults_to_zero_and_must_be_finite(tmp_path):
