@@ -117,5 +117,5 @@ def check_points(video: Video | None, points: list[Point]) -> None:
         declared = [ln.id for ln in video.lines]
         if p.line not in declared:
             raise ValueError(
-                f"[[points]] #{i + 1} line: {p.line!r} is not a [[video.lines]] id (declared: {', '.join(declared)})"
+                f"[[points]] {p.id!r} line: {p.line!r} is not a [[video.lines]] id (declared: {', '.join(declared)})"
             )

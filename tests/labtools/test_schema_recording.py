@@ -203,7 +203,7 @@ def test_video_and_points(tmp_path):
     assert rec.video.line("red").orientation == "vertical" and rec.points[0].id == "B1"
     bad = _folder(tmp_path / "b", video=VIDEO, points=[{"id": "B1", "x_m": 0.1, "z_m": 0.3, "line": "blue"}])
     (bad / "side.mp4").write_bytes(b"\0")
-    assert "[[points]] #1 line: 'blue' is not a [[video.lines]] id (declared: red)" in _error(bad)
+    assert "[[points]] 'B1' line: 'blue' is not a [[video.lines]] id (declared: red)" in _error(bad)
     out = _folder(tmp_path / "c", video=VIDEO, points=[{"id": "G1", "x_m": 0.8, "z_m": 0.3, "line": "red"}])
     (out / "side.mp4").write_bytes(b"\0")
     assert "[[points]] 'G1' x_m: point 'G1' lies outside the container (0 to 0.5 m) (got 0.8)" in _error(out)
