@@ -6,6 +6,7 @@ every failure is one ``InputError`` line naming the file, table and key.
 """
 from __future__ import annotations
 
+import difflib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -269,9 +270,24 @@ class Recording(Strict):
     def _files_exist(self, info: pydantic.ValidationInfo):
         folder = (info.context or {}).get("folder")
         if folder is not None:
-            _fail([(loc, f"file {rel!r} not found in {folder}", rel)
-                   for loc, rel in self._files() if not (Path(folder) / rel).is_file()])
+            missing = {}  # each missing file once, at the first key that names it
+            for loc, rel in self._files():
+                if not (Path(folder) / rel).is_file():
+                    missing.setdefault(rel, loc)
+            _fail([(loc, f"file {rel!r} not found in {folder}{_near_miss(Path(folder), rel)}", rel)
+                   for rel, loc in missing.items()])
         return self
+
+
+def _near_miss(folder: Path, rel: str) -> str:
+    """' (did you mean 'PP.csv'?)' when the folder holds a file whose name differs in case or slightly; else ''."""
+    where = (folder / rel).parent
+    names = sorted(p.name for p in where.iterdir() if p.is_file()) if where.is_dir() else []
+    name = Path(rel).name
+    same_case = [n for n in names if n.lower() == name.lower()]
+    lower = {n.lower(): n for n in names}
+    near = same_case or [lower[n] for n in difflib.get_close_matches(name.lower(), list(lower), n=1, cutoff=0.75)]
+    return f" (did you mean {(Path(rel).parent / near[0]).as_posix()!r}?)" if near else ""
 
 
 class DataFile(Strict):
@@ -379,6 +395,8 @@ class ElementRecording(Recording):
 def load_recording(folder: str | Path) -> TankRecording | ElementRecording:
     """Read and validate ``folder/test.toml``; referenced files must exist (contract §2, §2a)."""
     folder = Path(folder)
+    if folder.is_file():
+        raise InputError(f"{folder}: pass the recording folder {folder.parent}/, not its {folder.name}")
     if not folder.is_dir():
         raise InputError(f"{folder}: recording folder not found")
     path = folder / "test.toml"

@@ -33,6 +33,8 @@ def _folder(tmp_path, pp_text=PP, **sensor_kw):
 
 BAD = {
     "missing file": (dict(file="nothere.csv"), PP, "test.toml: [[sensors]] 'P1' file: file 'nothere.csv' not found"),
+    "file in the wrong case": (dict(file="PP.csv"), PP, "file 'PP.csv' not found in "),
+    "near-miss file name": (dict(file="pp.cvs"), PP, "file 'pp.cvs' not found in "),
     "missing column": (dict(column="P9"), PP, "pp.csv: column 'P9' not found (the file has 'time', 'P1')"),
     "no time column": ({}, "t,P1\n0,1\n1,2\n", "pp.csv: column 'time' not found"),
     "unknown unit": (dict(units="psi"), PP, "test.toml: [[sensors]] 'P1' units: unknown unit"),
@@ -58,6 +60,39 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, ve
     assert "Traceback" not in err
     assert not out.exists()
     assert not out.parent.exists() or not any(out.parent.iterdir())  # no temporary left either
+
+
+@pytest.mark.parametrize("name, meant", [("PP.csv", "pp.csv"), ("pp.cvs", "pp.csv"), ("sub/Pp.csv", "sub/pp.csv")])
+def test_a_near_miss_file_name_is_suggested(tmp_path, capsys, name, meant):
+    folder = _folder(tmp_path, file=name)
+    (folder / "sub").mkdir()
+    (folder / "sub" / "pp.csv").write_text(PP)
+    assert main(["ingest", str(folder), "--out", str(tmp_path / "raw.nc"), "--quiet"]) == 2
+    assert f"file {name!r} not found in {folder} (did you mean {meant!r}?)" in capsys.readouterr().err
+
+
+def test_no_suggestion_for_an_unlike_file_name(tmp_path, capsys):
+    folder = _folder(tmp_path, file="logger_b.dat")
+    assert main(["ingest", str(folder), "--out", str(tmp_path / "raw.nc"), "--quiet"]) == 2
+    assert "did you mean" not in capsys.readouterr().err
+
+
+def test_a_missing_file_named_twice_is_reported_once(tmp_path, capsys):
+    folder = tmp_path / "rec"
+    tank_folder(folder, [sensor("P1", "pore_pressure", "b.csv"), sensor("P2", "pore_pressure", "b.csv")])
+    assert main(["ingest", str(folder), "--out", str(tmp_path / "raw.nc"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("not found") == 1 and "[[sensors]] 'P1' file" in err, err
+
+
+@pytest.mark.parametrize("verb", ["ingest", "process"])
+def test_test_toml_given_for_the_folder_says_pass_the_folder(tmp_path, capsys, verb):
+    folder = _folder(tmp_path)
+    out = tmp_path / "x.nc"
+    assert main([verb, str(folder / "test.toml"), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"pass the recording folder {folder}/, not its test.toml" in err, err
+    assert not out.exists()
 
 
 def test_bad_rate_option(tmp_path, capsys):
