@@ -39,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for mod in _verb_modules():
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP))
-        p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--quiet", action="store_true", help="no progress bar (nor the summary of ingest and process)")
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser

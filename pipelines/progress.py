@@ -28,6 +28,13 @@ def print_notes(verb: str, source, notes) -> None:
         print(f"pipeline {verb}: note: {source}: {note}", file=sys.stderr)
 
 
+def print_summary(args, verb: str, lines) -> None:
+    """A successful run's summary of what it understood, one line each on stderr, unless ``--quiet``."""
+    if not getattr(args, "quiet", False):
+        for line in lines:
+            print(f"pipeline {verb}: {line}", file=sys.stderr)
+
+
 class Stages:
     """A stage bar on stderr (one tick per finished stage, e.g. ingest, derive, write) when ``progress``."""
 

@@ -144,7 +144,7 @@ def test_process_example_tank(tmp_path):
         assert ds.attrs["soil_e_max"] == 0.88 and ds.attrs["motion_frequency_hz"] == 1.75
 
 
-def test_process_element_folder(tmp_path):
+def test_process_element_folder(tmp_path, capsys):
     folder = tmp_path / "css"
     folder.mkdir()
     t = np.arange(0, 8, 0.02)
@@ -159,10 +159,30 @@ def test_process_element_folder(tmp_path):
                 "excess_pore_pressure": {"column": "Excess PWP [kPa]", "units": "kPa"}}}}
     (folder / "test.toml").write_text(toml_text(data))
     out = tmp_path / "processed.nc"
-    assert main(["process", str(folder), "--out", str(out), "--quiet"]) == 0
+    assert main(["process", str(folder), "--out", str(out)]) == 0
     with xr.open_dataset(out) as ds:
         assert {"shear_stress", "shear_strain", "epwp", "r_u", "energy_cumulative", "energy_per_cycle"} <= set(ds.data_vars)
         assert float(ds.r_u.isel(time=-1)) == pytest.approx(5 * t[-1] / 50.0, rel=1e-3)
+    assert capsys.readouterr().err.splitlines() == [  # the summary, as no --quiet was given
+        "pipeline process: read 1 file: css.csv (3 channels, 50 Hz, 0 to 7.98 s)",
+        "pipeline process: channels: shear_stress, shear_strain, excess_pore_pressure",
+        "pipeline process: time axis: 50 Hz, 0 to 7.98 s (400 samples)",
+        "pipeline process: units taken: shear_stress kPa → Pa; shear_strain % → 1; excess_pore_pressure kPa → Pa",
+    ]
+
+
+@pytest.mark.parametrize("verb", ["ingest", "process"])
+def test_success_prints_what_was_understood_unless_quiet(tmp_path, capsys, verb):
+    assert main([verb, str(EXAMPLE), "--out", str(tmp_path / "a.nc")]) == 0
+    assert capsys.readouterr().err.splitlines() == [f"pipeline {verb}: {line}" for line in [
+        "read 3 files: lvdt.csv (3 channels, 100 Hz, 0 to 39.99 s); pore_pressure.csv (3 channels, 100 Hz, "
+        "0 to 39.99 s); acceleration.csv (4 channels, 500 Hz, 0 to 39.998 s)",
+        "channels: 3 lvdt, 3 pore_pressure, 4 accelerometer",
+        "time axis: 500 Hz, 0 to 39.99 s (19996 samples)",
+        "units taken: lvdt mm (L1, L3), V (scale, offset) (L2) → m; pore_pressure kPa → Pa; accelerometer g → m s-2",
+    ]]
+    assert main([verb, str(EXAMPLE), "--out", str(tmp_path / "b.nc"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def test_schema_verb_writes_both_schemas(tmp_path):

@@ -20,7 +20,8 @@ def add_arguments(p, out: str = "raw.nc") -> None:
 def run(args) -> None:
     from labtools.ingest import ingest
     from pipelines.atomic import check_target, write_dataset
-    from pipelines.progress import Stages, show_progress
+    from labtools.summary import ingest_summary
+    from pipelines.progress import Stages, print_summary, show_progress
 
     check_target(args.out)
     with Stages(show_progress(args), "ingest", 2) as stages:
@@ -28,3 +29,4 @@ def run(args) -> None:
         stages.done("read")
         write_dataset(ds, args.out)
         stages.done("write")
+    print_summary(args, NAME, ingest_summary(ds))

@@ -27,10 +27,12 @@ def add_arguments(p) -> None:
 def run(args) -> None:
     from pipelines.atomic import check_target, write_dataset
     from pipelines.lab import TANK_OPTIONS, process
-    from pipelines.progress import Stages, show_progress
+    from labtools.summary import ingest_summary
+    from pipelines.progress import Stages, print_summary, show_progress
 
     check_target(args.out)
     with Stages(show_progress(args), "process", 4) as stages:
         ds = process(args.recording, rate_hz=args.rate_hz, stages=stages, **{k: getattr(args, k) for k in TANK_OPTIONS})
         write_dataset(ds, args.out)
         stages.done("write")
+    print_summary(args, NAME, ingest_summary(ds))

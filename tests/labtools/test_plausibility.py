@@ -80,6 +80,13 @@ def test_time_units_ms_takes_the_logger_to_seconds(tmp_path, capsys):
     assert float(ds.epwp.sel(sensor="P1").sel(time=5.0)) == pytest.approx(500.0, rel=1e-3)
 
 
+def test_the_summary_says_a_file_was_taken_in_ms(tmp_path, capsys):
+    folder = _two_loggers(tmp_path, pp_time_scale=1000.0, file_tables={"pp.csv": {"time_units": "ms"}})
+    assert main(["ingest", str(folder), "--out", str(tmp_path / "raw.nc")]) == 0
+    err = capsys.readouterr().err
+    assert "pp.csv (1 channel, 100 Hz, 0 to 10 s, time in ms)" in err and "acc.csv (" in err, err
+
+
 def test_time_units_s_says_the_long_file_is_right(tmp_path):
     folder = _two_loggers(tmp_path, pp_time_scale=1000.0, file_tables={"pp.csv": {"time_units": "s"}})
     _, raw = ingest(folder)  # the files overlap over the first 10 s only: the user said so
