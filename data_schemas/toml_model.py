@@ -110,10 +110,14 @@ def _problem(e: dict, data: Any, model: Any) -> tuple[str, str | None]:
     meant = None
     if e["type"] == "extra_forbidden":
         table = isinstance(e.get("input"), dict)
-        near = difflib.get_close_matches(str(loc[-1]), sorted(_keys_at(model, loc[:-1])), n=1) if model else []
-        meant = near[0] if near else None
+        keys = _keys_at(model, loc[:-1]) if model else set()
+        near = difflib.get_close_matches(str(loc[-1]), sorted(keys - {str(loc[-1])}), n=1)
+        meant = near[0] if near and str(loc[-1]) not in keys else None
         what = "unknown table" if table else "unknown key"
-        msg = f"{what} (did you mean {f'[{meant}]' if table else repr(meant)}?)" if meant else f"{what} (check its spelling)"
+        if str(loc[-1]) in keys:  # spelt right, but a key of another kind of this table (a soil body's, say)
+            msg = "unknown key here (it belongs to another kind of this table)"
+        else:
+            msg = f"{what} (did you mean {f'[{meant}]' if table else repr(meant)}?)" if meant else f"{what} (check its spelling)"
     elif e["type"] == "missing":
         msg = "required key is missing"
     got = ""
