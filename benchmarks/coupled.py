@@ -45,7 +45,7 @@ def time_step_study(t_end: float):
         # full explicit drag of a water particle: C_i |v_w − v̄_s| / m_i, with its Λ = C_i/m_i + C_s/m_s
         ctot, soil = pt.field("drag_sum"), pt.phase == PHASE_SOIL
         lam = ctot[w] / pt.mass[w] + ctot[soil].mean() / pt.mass[soil].mean()
-        a_full = np.hypot(sim._ax, sim._az).max() + (lam * np.hypot(pt.vx[w], pt.vz[w])).max()
+        a_full = np.hypot(sim.ax, sim.az).max() + (lam * np.hypot(pt.vx[w], pt.vz[w])).max()
         dt = sim.t / sim.steps  # mean step (the last one is cut to land on t_end)
         c_eq = dt / np.sqrt(sim.h / a_full) if a_full > 0 else np.inf
         rows.append(dict(k_m_s=k, dt_s=dt, limit=max(sim.dt_limit_counts, key=sim.dt_limit_counts.get),

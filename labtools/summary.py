@@ -21,7 +21,7 @@ _VARIABLE = {"lvdt": "lvdt_displacement", "pore_pressure": "pore_pressure", "acc
 
 
 def _steps(ds: xr.Dataset, name: str) -> list[dict]:
-    """The arguments of each history step called ``name``, as Python values (one unreadable is left out)."""
+    """The arguments of each history step called ``name``, as Python values (a bare name as its text)."""
     out = []
     for line in history_steps(ds):
         m = _STEP.match(line)
@@ -31,8 +31,8 @@ def _steps(ds: xr.Dataset, name: str) -> list[dict]:
         for kw in ast.parse(f"f({m.group(2)})", mode="eval").body.keywords:
             try:
                 args[kw.arg] = ast.literal_eval(kw.value)
-            except ValueError:  # e.g. nan, written as a bare name
-                pass
+            except ValueError:  # a bare name such as nan or inf: keep it as written
+                args[kw.arg] = ast.unparse(kw.value)
         out.append(args)
     return out
 

@@ -373,32 +373,33 @@ class Simulation:
         self._c = max(p.signal_speed for p in self.passes)
         self._dt_limits = [lim for p in self.passes for lim in p.dt_limits()]
         n = pt.n
-        self._ax, self._az, self._drho = np.zeros(n), np.zeros(n), np.zeros(n)
-        self._vol, self._pr = np.zeros(n), np.zeros(n)
+        self.ax, self.az, self.drho = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.vol, self.pr = np.zeros(n), np.zeros(n)
         self._xn, self._zn, self._cell_new = np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64)
-        self._cell = np.empty(n, dtype=np.int64)
+        self.cell = np.empty(n, dtype=np.int64)
         self._cell_b = np.empty(n, dtype=np.int64)
-        self._perm = np.empty(n, dtype=np.int64)
-        self._cell_start = np.empty(self.grid.ncell + 1, dtype=np.uint64)  # unsigned: no wrap-around checks in loops
+        self.perm = np.empty(n, dtype=np.int64)
+        self.cell_start = np.empty(self.grid.ncell + 1, dtype=np.uint64)  # unsigned: no wrap-around checks in loops
         self._g = np.empty_like(pt.data)
         self._phase_b = np.empty_like(pt.phase)
         self._pid_b = np.empty_like(pt.pid)
 
         self.dt_limit_counts = {name: 0 for name in LIMITS}
         self.compile_seconds = 0.0
-        self._dt_prev = 0.0
+        self.dt_prev = 0.0
         self._dt_first = None
 
         for p in self.passes:
             p.prepare(self)
         _eos(pt.data, pt.phase, water.rho0, self._b, water.gamma, water.background_pressure, self._eos_mask)
         g = self.grid
-        _all_cells(pt.data, g.xmin, g.zmin, 1.0 / g.size, g.ncx, g.ncz, self._cell)
+        _all_cells(pt.data, g.xmin, g.zmin, 1.0 / g.size, g.ncx, g.ncz, self.cell)
         self._sort()
         for p in self.passes:
             p.start(self)
 
-    # -- what the passes read (``sph.passes.base``) ---------------------------------------------------------
+    # -- what the passes read (``sph.passes.base``); the step arrays (ax, az, drho, vol, pr, cell,
+    # cell_start, perm, dt_prev) are plain attributes -------------------------------------------------------
     @property
     def f(self) -> np.ndarray:
         """The particle matrix (rows of ``particles.data``) in the current cell order."""
@@ -409,45 +410,6 @@ class Simulation:
         return self.particles.phase
 
     @property
-    def cell(self) -> np.ndarray:
-        return self._cell
-
-    @property
-    def cell_start(self) -> np.ndarray:
-        return self._cell_start
-
-    @property
-    def ax(self) -> np.ndarray:
-        return self._ax
-
-    @property
-    def az(self) -> np.ndarray:
-        return self._az
-
-    @property
-    def drho(self) -> np.ndarray:
-        return self._drho
-
-    @property
-    def vol(self) -> np.ndarray:
-        """m/ρ per particle (refreshed by every sort)."""
-        return self._vol
-
-    @property
-    def pr(self) -> np.ndarray:
-        """p/ρ² per particle (refreshed by every sort)."""
-        return self._pr
-
-    @property
-    def perm(self) -> np.ndarray:
-        """After the advance: new index -> index before it."""
-        return self._perm
-
-    @property
-    def dt_prev(self) -> float:
-        return self._dt_prev
-
-    @property
     def pass_names(self) -> tuple[str, ...]:
         """The passes this scene runs, in order (``sph.compose.ORDER``)."""
         return tuple(p.name for p in self.passes)
@@ -455,8 +417,8 @@ class Simulation:
     # -- internal passes ---------------------------------------------------------------------------------
     def _sort(self):
         pt = self.particles
-        _resort(pt.data, self._g, pt.phase, self._phase_b, pt.pid, self._pid_b, self._cell, self._cell_b,
-                self._cell_start, self._perm, self._vol, self._pr)
+        _resort(pt.data, self._g, pt.phase, self._phase_b, pt.pid, self._pid_b, self.cell, self._cell_b,
+                self.cell_start, self.perm, self.vol, self.pr)
         self._swap()
 
     def _swap(self):
@@ -465,7 +427,7 @@ class Simulation:
         pt.data, self._g = self._g, pt.data
         pt.phase, self._phase_b = self._phase_b, pt.phase
         pt.pid, self._pid_b = self._pid_b, pt.pid
-        self._cell, self._cell_b = self._cell_b, self._cell
+        self.cell, self._cell_b = self._cell_b, self.cell
 
     def _rates(self):
         """Every pass's rates, in order; returns (max |a|², max |v|², checksum) over the moving particles."""
@@ -473,7 +435,7 @@ class Simulation:
         for p in self.passes:
             chk += p.rates(self)
         pt = self.particles
-        amax2, vmax2, chk2 = _extremes(pt.phase, pt.vx, pt.vz, self._ax, self._az, self.nchunk)
+        amax2, vmax2, chk2 = _extremes(pt.phase, pt.vx, pt.vz, self.ax, self.az, self.nchunk)
         return amax2, vmax2, chk + chk2
 
     def _choose_dt(self, amax2: float, vmax2: float, dt_cap: float | None) -> tuple[float, str]:
@@ -512,13 +474,13 @@ class Simulation:
         inv = 1.0 / g.size
         if self.numerics.integrator == "verlet":
             euler = self.steps % self.numerics.verlet_correct_every == 0
-            dt2 = self._dt_prev + dt
+            dt2 = self.dt_prev + dt
             d, v = self.motion.state(self.t + dt)
             for p in self.passes:  # before the fused advance, which reorders every row
                 p.before_advance(self, dt, dt2, euler)
             _verlet_advance(pt.data, self._g, pt.phase, self._phase_b, pt.pid, self._pid_b, self._cell_b,
-                            self._cell_start, self._perm, self._xn, self._zn, self._cell_new, self._vol, self._pr,
-                            self._ax, self._az, self._drho, *self._rows, dt, dt2, euler, d, v,
+                            self.cell_start, self.perm, self._xn, self._zn, self._cell_new, self.vol, self.pr,
+                            self.ax, self.az, self.drho, *self._rows, dt, dt2, euler, d, v,
                             w.rho0, self._b, w.gamma, w.background_pressure, self._eos_mask,
                             g.xmin, g.zmin, inv, g.ncx, g.ncz)
             self._swap()
@@ -529,15 +491,15 @@ class Simulation:
                 if corrector:
                     self._rates()
                 d, v = self.motion.state(self.t + frac * dt)
-                _symplectic_update(pt.data, pt.phase, self._ax, self._az, self._drho, *self._rows, dt, corrector,
+                _symplectic_update(pt.data, pt.phase, self.ax, self.az, self.drho, *self._rows, dt, corrector,
                                    d, v, w.rho0, self._b, w.gamma, w.background_pressure, self._eos_mask,
-                                   g.xmin, g.zmin, inv, g.ncx, g.ncz, self._cell)
+                                   g.xmin, g.zmin, inv, g.ncx, g.ncz, self.cell)
                 for p in self.passes:
                     p.after_half(self, dt, corrector)
                 self._sort()
         self.t += dt
         self.steps += 1
-        self.dt, self.dt_limit, self._dt_prev = dt, name, dt
+        self.dt, self.dt_limit, self.dt_prev = dt, name, dt
         self.dt_limit_counts[name] += 1
         self.tuner.record(time.perf_counter() - t_start)
         return dt
@@ -567,9 +529,9 @@ class Simulation:
     def checkpoint(self) -> dict[str, np.ndarray]:
         """Everything the next step depends on, as plain numeric arrays (copies; np.savez-able)."""
         pt = self.particles
-        return {"data": pt.data.copy(), "phase": pt.phase.copy(), "pid": pt.pid.copy(), "cell": self._cell.copy(),
-                "cell_start": self._cell_start.copy(), "t": np.array(self.t), "steps": np.array(self.steps),
-                "dt": np.array(self.dt), "dt_prev": np.array(self._dt_prev),
+        return {"data": pt.data.copy(), "phase": pt.phase.copy(), "pid": pt.pid.copy(), "cell": self.cell.copy(),
+                "cell_start": self.cell_start.copy(), "t": np.array(self.t), "steps": np.array(self.steps),
+                "dt": np.array(self.dt), "dt_prev": np.array(self.dt_prev),
                 "dt_first": np.array(np.nan if self._dt_first is None else self._dt_first),
                 "dt_limit": np.array(LIMITS.index(self.dt_limit) if self.dt_limit else -1),
                 "dt_limit_counts": np.array([self.dt_limit_counts[k] for k in LIMITS], dtype=np.int64)}
@@ -577,15 +539,15 @@ class Simulation:
     def restore(self, state: dict[str, np.ndarray]) -> None:
         """Resume from ``checkpoint()`` output of a Simulation built from the same set-up."""
         pt = self.particles
-        if np.shape(state["data"]) != pt.data.shape or np.shape(state["cell_start"]) != self._cell_start.shape:
+        if np.shape(state["data"]) != pt.data.shape or np.shape(state["cell_start"]) != self.cell_start.shape:
             raise ValueError("Simulation.restore: the checkpoint comes from a different scene or integrator")
         pt.data = np.array(state["data"], dtype=np.float64, order="C")
         pt.phase = np.array(state["phase"], dtype=np.int8)
         pt.pid = np.array(state["pid"], dtype=np.int64)
-        self._cell = np.array(state["cell"], dtype=np.int64)
-        self._cell_start = np.array(state["cell_start"], dtype=np.uint64)
+        self.cell = np.array(state["cell"], dtype=np.int64)
+        self.cell_start = np.array(state["cell_start"], dtype=np.uint64)
         self.t, self.steps, self.dt = float(state["t"]), int(state["steps"]), float(state["dt"])
-        self._dt_prev = float(state["dt_prev"])
+        self.dt_prev = float(state["dt_prev"])
         first = float(state["dt_first"])
         self._dt_first = None if math.isnan(first) else first
         k = int(state["dt_limit"])

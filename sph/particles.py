@@ -135,6 +135,13 @@ class Particles:
         return out
 
 
+def flat_float64(*arrays) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Broadcast per-particle arguments to one shape; return it and contiguous float64 1-D copies (safe to
+    modify) for the array wrappers of scalar kernels."""
+    b = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in arrays))
+    return b[0].shape, [np.array(a, dtype=np.float64).ravel() for a in b]
+
+
 @njit(parallel=True)
 def _gather(data, phase, pid, perm, out, out_phase, out_pid):
     """Gather every row by a permutation (one pass over the state)."""

@@ -43,7 +43,7 @@ from numba import prange
 from sph._jit import njit
 from sph.kernels import g_of_q, w_of_q
 from sph.neighbours import row_range
-from sph.particles import IMASS, IP, IRHO, IVX, IVZ, IX, IZ, PHASE_BOUNDARY, PHASE_SOIL
+from sph.particles import IMASS, IRHO, IVX, IVZ, IX, IZ, PHASE_BOUNDARY, PHASE_SOIL, flat_float64
 from sph.soil import SoilParams
 from sph.water import reduce_chunks
 
@@ -162,8 +162,7 @@ def _artificial_stress_all(sxx, szz, sxz, rho, eps, idx, rxx, rzz, rxz):
 
 def artificial_stress_tensors(sxx, szz, sxz, rho, eps: float = 0.3) -> tuple[np.ndarray, ...]:
     """R (Rxx, Rzz, Rxz) of Eq. 23 for arrays of stresses (Pa) and densities (kg m-3)."""
-    b = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (sxx, szz, sxz, rho)))
-    shape, flat = b[0].shape, [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in b]
+    shape, flat = flat_float64(sxx, szz, sxz, rho)
     n = flat[0].shape[0]
     out = [np.zeros(n) for _ in range(3)]
     _artificial_stress_all(*flat, float(eps), np.arange(n, dtype=np.int64), *out)

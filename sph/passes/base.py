@@ -19,9 +19,11 @@ integrator (``sph.integrate.Simulation``) calls, in the composer's order:
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 
-class Pass:
-    """One physics pass: override the declarations and the stages it acts at."""
+
+class Pass(ABC):
+    """One physics pass: override the declarations and the stages it acts at (``wanted`` is required)."""
 
     name = ""
     integrators: tuple[str, ...] = ("verlet", "symplectic")
@@ -30,9 +32,9 @@ class Pass:
     signal_speed = 0.0  # fastest wave it carries (acoustic CFL)
 
     @staticmethod
+    @abstractmethod
     def wanted(phases: frozenset[int]) -> bool:
         """Whether a scene with these phases needs this pass."""
-        raise NotImplementedError
 
     @classmethod
     def built(cls, phases: frozenset[int], sim) -> bool:

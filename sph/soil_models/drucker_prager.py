@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from sph._jit import njit
-from sph.particles import PHASE_SOIL
+from sph.particles import PHASE_SOIL, flat_float64
 from sph.soil_models import SoilModel, register
 from sph.soil_models.hooke import elastic_stress_rate, elastic_trial_rate
 
@@ -140,15 +140,9 @@ def _yield_values_all(sxx, szz, sxz, syy, alpha, kc, out):
         out[i] = yield_value(sxx[i], szz[i], sxz[i], syy[i], alpha, kc)
 
 
-def _flat(*arrays) -> tuple[tuple[int, ...], list[np.ndarray]]:
-    """Broadcast to one shape; return it and contiguous float64 1-D copies (safe to modify)."""
-    b = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in arrays))
-    return b[0].shape, [np.array(a, dtype=np.float64).ravel() for a in b]
-
-
 def yield_function(sxx, szz, sxz, syy, alpha: float, kc: float) -> np.ndarray:
     """f = √J₂ + α_φ I₁ − k_c (Eq. 12) for arrays of plane-strain stresses (Pa); f ≤ 0 is admissible."""
-    shape, flat = _flat(sxx, szz, sxz, syy)
+    shape, flat = flat_float64(sxx, szz, sxz, syy)
     out = np.empty_like(flat[0])
     _yield_values_all(*flat, float(alpha), float(kc), out)
     return out.reshape(shape)
@@ -157,7 +151,7 @@ def yield_function(sxx, szz, sxz, syy, alpha: float, kc: float) -> np.ndarray:
 def project_to_yield(sxx, szz, sxz, syy, alpha: float, kc: float, dil: float = 0.0) -> tuple[np.ndarray, ...]:
     """Copies of the stresses brought onto or inside the yield surface (``return_to_yield``; dil = 9 K sin ψ / G,
     0 = Bui's deviatoric scaling at constant I₁)."""
-    shape, flat = _flat(sxx, szz, sxz, syy)
+    shape, flat = flat_float64(sxx, szz, sxz, syy)
     _return_to_yield_all(*flat, float(alpha), float(kc), float(dil), np.arange(flat[0].shape[0], dtype=np.int64))
     return tuple(a.reshape(shape) for a in flat)
 

@@ -215,7 +215,7 @@ def _soil_only(p: Particles, wp: WaterParams, kernel: str):
                      threads=1, soil=SOIL)
     sim._rates()
     out = []
-    for a in (sim._ax, sim._az, sim._drho):
+    for a in (sim.ax, sim.az, sim.drho):
         b = np.full(p.n, np.nan)
         b[keep[sim.particles.pid]] = a
         out.append(b)
@@ -246,12 +246,12 @@ def test_coupled_pass_matches_reference(kernel, beta):
     np.testing.assert_allclose(orig(pt.field("drag_sum")), ctot, rtol=0, atol=1e-12 * ctot.max(), err_msg="C_i")
     assert por[p.phase == PHASE_WATER].min() < 0.5 and np.sum(por == 1.0) > 20  # pore and free water both present
 
-    sim._dt_prev = DT_PREV
+    sim.dt_prev = DT_PREV
     amax2, vmax2, chk = sim._rates()
     ax, az, drho, cx, cz = reference_rates(p.x, p.z, vx, vz, p.rho, pres, p.mass, p.phase, por, ctot, sim.h, kernel,
                                            wp, CP, G, DT_PREV)
     water, soil, wall = (p.phase == ph for ph in (PHASE_WATER, PHASE_SOIL, PHASE_BOUNDARY))
-    got_ax, got_az, got_drho = orig(sim._ax), orig(sim._az), orig(sim._drho)
+    got_ax, got_az, got_drho = orig(sim.ax), orig(sim.az), orig(sim.drho)
     scale = np.abs(np.concatenate([ax[water], az[water]])).max()
     np.testing.assert_allclose(got_ax[water], ax[water], rtol=0, atol=1e-9 * scale, err_msg="water ax")
     np.testing.assert_allclose(got_az[water], az[water], rtol=0, atol=1e-9 * scale, err_msg="water az")
@@ -281,7 +281,7 @@ def test_beta_reaches_the_water_of_a_saturated_scene():
         sim._rates()
         water = sim.particles.phase == PHASE_WATER
         a = np.empty(water.sum())
-        a[np.argsort(sim.particles.pid[water])] = sim._ax[water]
+        a[np.argsort(sim.particles.pid[water])] = sim.ax[water]
         got.append(a)
     change = np.abs(got[1] - got[0]).max() / np.abs(got[0]).max()
     assert change > 1e-3, change

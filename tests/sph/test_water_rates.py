@@ -71,9 +71,9 @@ def test_fused_pass_matches_reference(make_water_box, kernel, tight):
     ax, az, drho = reference_rates(pt.x, pt.z, pt.vx, pt.vz, pt.rho, pt.p, pt.mass, pt.phase, sim.h, kernel, wp,
                                    (0.0, -9.81))
     scale = np.abs(ax).max()
-    np.testing.assert_allclose(sim._ax, np.where(pt.phase == 0, 0.0, ax), atol=1e-9 * scale)
-    np.testing.assert_allclose(sim._az, np.where(pt.phase == 0, 0.0, az), atol=1e-9 * scale)
-    np.testing.assert_allclose(sim._drho, drho, atol=1e-9 * np.abs(drho).max())
+    np.testing.assert_allclose(sim.ax, np.where(pt.phase == 0, 0.0, ax), atol=1e-9 * scale)
+    np.testing.assert_allclose(sim.az, np.where(pt.phase == 0, 0.0, az), atol=1e-9 * scale)
+    np.testing.assert_allclose(sim.drho, drho, atol=1e-9 * np.abs(drho).max())
     fluid = pt.phase == 1
     assert amax2 == pytest.approx(np.max(ax[fluid] ** 2 + az[fluid] ** 2))
     assert vmax2 == pytest.approx(np.max(pt.vx[fluid] ** 2 + pt.vz[fluid] ** 2))
